@@ -1,0 +1,30 @@
+cmake_minimum_required(VERSION 3.25)
+project(probebake VERSION 0.1.0 LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 20)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+set(CMAKE_CXX_EXTENSIONS OFF)
+set(CMAKE_EXPORT_COMPILE_COMMANDS ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release CACHE STRING "Build type" FORCE)
+endif()
+
+option(PROBEBAKE_WERROR "Treat compiler warnings as errors" OFF)
+# -Wno-restrict: GCC 12 reports a false positive inside std::string operator+ at -O3 (GCC bug 105329).
+set(PROBEBAKE_WARNINGS -Wall -Wextra -Wpedantic -Wshadow -Wconversion -Wno-sign-conversion -Wno-restrict)
+if(PROBEBAKE_WERROR)
+  list(APPEND PROBEBAKE_WARNINGS -Werror)
+endif()
+
+list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
+include(Dependencies)
+include(EmbedKernels)
+
+enable_testing()
+
+add_subdirectory(proto)
+add_subdirectory(kernels)
+add_subdirectory(server)
+add_subdirectory(client)
+add_subdirectory(tests)
+add_subdirectory(bench)

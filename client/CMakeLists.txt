@@ -1,0 +1,1 @@
+# client: the probebake CLI and editor plugins

@@ -1,0 +1,63 @@
+// A fixed pool of worker threads passed into every parallel algorithm (no hidden globals), and the
+// per-job control: progress reports and cancellation checked between chunks of work.
+#pragma once
+
+#include <atomic>
+#include <condition_variable>
+#include <cstddef>
+#include <functional>
+#include <mutex>
+#include <string_view>
+#include <thread>
+#include <vector>
+
+namespace probebake::engine {
+
+class Executor {
+ public:
+  // threads = 0 uses std::thread::hardware_concurrency().
+  explicit Executor(unsigned threads = 0);
+  ~Executor();
+  Executor(const Executor&) = delete;
+  Executor& operator=(const Executor&) = delete;
+
+  unsigned threads() const { return static_cast<unsigned>(workers_.size()) + 1; }
+
+  // Runs body(begin, end) over [0, n) split into chunks of at most `grain` items, on the pool and
+  // the calling thread; returns when every chunk is done. The first exception thrown by a chunk
+  // is rethrown here after the others finished or were skipped.
+  void ParallelFor(std::size_t n, std::size_t grain,
+                   const std::function<void(std::size_t, std::size_t)>& body);
+
+ private:
+  struct Batch;
+  void WorkerLoop();
+  static void RunChunks(Batch& batch);
+
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable wake_;
+  Batch* batch_ = nullptr;
+  std::size_t generation_ = 0;
+  bool stop_ = false;
+  std::mutex run_mutex_;  // one ParallelFor at a time per executor
+};
+
+// Progress and cancellation for one job. Check() throws EngineError(kCancelled or
+// kDeadlineExceeded); algorithms call it between chunks, never inside a chunk's inner loop.
+class JobControl {
+ public:
+  virtual ~JobControl() = default;
+  // Stage `stage` (1-based) of `stages`, `fraction` in [0, 1] of that stage.
+  virtual void Progress(std::string_view name, int stage, int stages, double fraction) = 0;
+  virtual void Check() = 0;
+};
+
+// A JobControl that never cancels and ignores progress.
+class NullJobControl final : public JobControl {
+ public:
+  void Progress(std::string_view, int, int, double) override {}
+  void Check() override {}
+};
+
+}  // namespace probebake::engine

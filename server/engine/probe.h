@@ -1,0 +1,73 @@
+// A probe in: decoded image(s) -> sanitised -> layout detected -> cube map at the bake's face size.
+// Lat-long input is resampled by supersampled, solid-angle-weighted area integration (never one
+// tap per texel, which aliases suns); cube input is used as it is.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "engine/cubemap.h"
+#include "engine/image.h"
+#include "engine/job.h"
+
+namespace probebake::engine {
+
+// Per-kind counts of sanitised pixels: a pixel is counted once per kind it has in any channel.
+struct SanitizeStats {
+  std::int64_t nan = 0;
+  std::int64_t inf = 0;
+  std::int64_t negative = 0;  // finite negative values, and -Inf
+  std::int64_t clamped = 0;   // finite values above the ceiling
+};
+
+// Cleans an image in place under `policy`: clamp (NaN, negative, -Inf -> 0; +Inf and values above
+// max_value -> max_value) or strict (throws EngineError(kBadTexels) naming the first bad pixel).
+SanitizeStats Sanitize(Image& image, SanitizePolicy policy, double max_value, const std::string& name);
+
+// The layout `auto` picks from the aspect ratio: 2:1 latlong, 1:6 cube_stack, 4:3 cross_h,
+// 3:4 cross_v; anything else is refused (kUnsupportedFormat).
+Layout DetectLayout(int width, int height, const std::string& name);
+
+// The default cube face size for a lat-long image: the power of two nearest to width / 4.
+int DefaultLatLongFaceSize(int width);
+
+struct Probe {
+  CubeMap cube;
+  Layout layout = Layout::kAuto;  // as detected or given
+  int width = 0;                  // of the (first) input image
+  int height = 0;
+  SanitizeStats sanitized;
+  std::string digest;  // "sha256:<hex>" of the input bytes (six files: of their digests in order)
+};
+
+// One image file (latlong, cube_stack, cross_h, cross_v).
+Probe LoadProbe(std::span<const std::byte> bytes, const InputOptions& options,
+                const LoadLimits& limits, const std::string& name);
+
+// Six face files in face order +X, -X, +Y, -Y, +Z, -Z, each a square face in canonical orientation.
+Probe LoadProbeFaces(const std::array<std::vector<std::byte>, 6>& faces, const InputOptions& options,
+                     const LoadLimits& limits, const std::string& name);
+
+// Lat-long image -> cube of face size `size`: each texel is the solid-angle-weighted mean of k x k
+// sub-texel samples (k chosen so samples are no further apart than half a source pixel, at least
+// 2), each a bilinear tap of the lat-long image. `rotation_deg` rotates the probe about +Y.
+CubeMap LatLongToCube(const Image& latlong, int size, double rotation_deg = 0.0);
+
+// Cube -> lat-long image (previews, round-trip tests): each pixel averages 2x2 bilinear cube taps.
+Image CubeToLatLong(const CubeMap& cube, int width, int height);
+
+// Bilinear lookup of a cube within the face a direction falls on (edges clamped, no seam filtering).
+std::array<float, 3> SampleCubeBilinear(const CubeMap& cube, const glm::dvec3& d);
+
+// Bilinear lookup of a lat-long image (longitude wraps, latitude clamps).
+std::array<float, 3> SampleLatLongBilinear(const Image& img, const glm::dvec3& d);
+
+// Lat-long mapping of CONVENTIONS: pixel centre -> direction, direction -> continuous (u, v) in
+// [0,1]^2 (u = 0.5 + phi / 2pi, v = theta / pi).
+glm::dvec3 LatLongDirection(double x, double y, int width, int height);
+void DirectionToLatLong(const glm::dvec3& d, double* u, double* v);
+
+}  // namespace probebake::engine

@@ -1,0 +1,185 @@
+#include "service/spec_convert.h"
+
+#include <google/protobuf/util/json_util.h>
+
+#include <cmath>
+#include <initializer_list>
+#include <sstream>
+#include <utility>
+
+#include "engine/errors.h"
+
+namespace probebake::service {
+
+using engine::EngineError;
+using engine::ErrorCode;
+
+namespace {
+
+[[noreturn]] void Fail(const std::string& field, const std::string& what) {
+  throw EngineError(ErrorCode::kInvalidSpec, field + ": " + what);
+}
+
+std::string Fmt(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+template <typename E>
+E Choose(const std::string& field, const std::string& value,
+         std::initializer_list<std::pair<const char*, E>> choices, E empty_value) {
+  if (value.empty()) return empty_value;
+  std::string names;
+  for (const auto& [name, v] : choices) {
+    if (value == name) return v;
+    names += std::string(names.empty() ? "" : ", ") + "\"" + name + "\"";
+  }
+  Fail(field, "\"" + value + "\" is not one of " + names);
+}
+
+double CheckRange(const std::string& field, double v, double lo, double hi, bool lo_open = false) {
+  if (!std::isfinite(v) || v < lo || v > hi || (lo_open && v == lo)) {
+    Fail(field, Fmt(v) + " is outside " + (lo_open ? "(" : "[") + Fmt(lo) + ", " + Fmt(hi) + "]");
+  }
+  return v;
+}
+
+int CheckSize(const std::string& field, std::uint32_t v, int hi) {
+  if (v < 1 || v > static_cast<std::uint32_t>(hi)) {
+    Fail(field, std::to_string(v) + " is outside [1, " + std::to_string(hi) + "]");
+  }
+  return static_cast<int>(v);
+}
+
+engine::Profile ParseProfile(const std::string& field, const std::string& v) {
+  return Choose<engine::Profile>(field, v, {{"reference", engine::Profile::kReference}},
+                                 engine::Profile::kDefault);
+}
+
+}  // namespace
+
+v1::BakeSpec ParseSpecJson(const std::string& json) {
+  v1::BakeSpec spec;
+  google::protobuf::util::JsonParseOptions options;
+  options.ignore_unknown_fields = false;
+  const auto status = google::protobuf::util::JsonStringToMessage(json, &spec, options);
+  if (!status.ok()) {
+    throw EngineError(ErrorCode::kInvalidSpec,
+                      "spec: " + std::string(status.message().data(), status.message().size()));
+  }
+  return spec;
+}
+
+std::string SpecToJson(const v1::BakeSpec& spec) {
+  std::string out;
+  google::protobuf::util::JsonPrintOptions options;
+  options.preserve_proto_field_names = true;
+  (void)google::protobuf::util::MessageToJsonString(spec, &out, options);
+  return out;
+}
+
+engine::Job ToEngineJob(const v1::BakeSpec& spec) {
+  engine::Job job;
+  if (spec.has_input()) {
+    const auto& in = spec.input();
+    job.input.layout = Choose<engine::Layout>("input.layout", in.layout(),
+                                              {{"auto", engine::Layout::kAuto},
+                                               {"latlong", engine::Layout::kLatLong},
+                                               {"cube_stack", engine::Layout::kCubeStack},
+                                               {"cross_h", engine::Layout::kCrossH},
+                                               {"cross_v", engine::Layout::kCrossV},
+                                               {"faces", engine::Layout::kFaces}},
+                                              engine::Layout::kAuto);
+    if (in.has_face_size()) {
+      job.input.face_size = CheckSize("input.face_size", in.face_size(), engine::kMaxFaceSize);
+    }
+    if (in.has_rotation_deg()) {
+      job.input.rotation_deg = CheckRange("input.rotation_deg", in.rotation_deg(), -360, 360);
+    }
+    job.input.sanitize = Choose<engine::SanitizePolicy>(
+        "input.sanitize", in.sanitize(),
+        {{"clamp", engine::SanitizePolicy::kClamp}, {"strict", engine::SanitizePolicy::kStrict}},
+        engine::SanitizePolicy::kClamp);
+    if (in.has_max_value()) {
+      job.input.max_value = CheckRange("input.max_value", in.max_value(), 0, 3.4e38, true);
+    }
+  }
+  if (spec.has_irradiance()) {
+    engine::IrradianceJob irr;
+    if (spec.irradiance().has_size()) {
+      irr.size = CheckSize("irradiance.size", spec.irradiance().size(), engine::kMaxIrradianceSize);
+    }
+    irr.profile = ParseProfile("irradiance.profile", spec.irradiance().profile());
+    job.irradiance = irr;
+  }
+  if (spec.has_sh()) {
+    engine::ShJob sh;
+    if (spec.sh().has_order()) {
+      const std::uint32_t o = spec.sh().order();
+      if (o < 1 || o > static_cast<std::uint32_t>(engine::kMaxShOrder)) {
+        Fail("sh.order", std::to_string(o) + " is outside [1, " +
+                             std::to_string(engine::kMaxShOrder) + "]");
+      }
+      sh.order = static_cast<int>(o);
+    }
+    sh.window = Choose<engine::ShWindow>("sh.window", spec.sh().window(),
+                                         {{"none", engine::ShWindow::kNone},
+                                          {"hanning", engine::ShWindow::kHanning},
+                                          {"lanczos", engine::ShWindow::kLanczos}},
+                                         engine::ShWindow::kNone);
+    if (spec.sh().has_window_width()) {
+      sh.window_width = CheckRange("sh.window_width", spec.sh().window_width(), 0, 64, true);
+    }
+    job.sh = sh;
+  }
+  if (spec.has_specular()) {
+    const auto& sp = spec.specular();
+    engine::SpecularJob s;
+    if (sp.lobe().empty()) Fail("specular.lobe", "missing (one of \"ggx\", \"phong\", \"blinn\")");
+    s.lobe = Choose<engine::Lobe>(
+        "specular.lobe", sp.lobe(),
+        {{"ggx", engine::Lobe::kGgx}, {"phong", engine::Lobe::kPhong}, {"blinn", engine::Lobe::kBlinn}},
+        engine::Lobe::kGgx);
+    if (sp.has_size()) s.size = CheckSize("specular.size", sp.size(), engine::kMaxFaceSize);
+    s.profile = ParseProfile("specular.profile", sp.profile());
+    s.edge_fixup = Choose<engine::EdgeFixup>("specular.edge_fixup", sp.edge_fixup(),
+                                             {{"none", engine::EdgeFixup::kNone}},
+                                             engine::EdgeFixup::kNone);
+    if (sp.levels_size() < 1 || sp.levels_size() > engine::kMaxSpecularLevels) {
+      Fail("specular.levels", std::to_string(sp.levels_size()) + " levels; give 1 to " +
+                                  std::to_string(engine::kMaxSpecularLevels));
+    }
+    for (int i = 0; i < sp.levels_size(); ++i) {
+      const auto& l = sp.levels(i);
+      const std::string f = "specular.levels[" + std::to_string(i) + "]";
+      engine::SpecularLevelJob level;
+      const char* wanted = s.lobe == engine::Lobe::kGgx     ? "roughness"
+                           : s.lobe == engine::Lobe::kPhong ? "exponent"
+                                                            : "shininess";
+      const int given = l.has_roughness() + l.has_exponent() + l.has_shininess();
+      if (given != 1 || (s.lobe == engine::Lobe::kGgx && !l.has_roughness()) ||
+          (s.lobe == engine::Lobe::kPhong && !l.has_exponent()) ||
+          (s.lobe == engine::Lobe::kBlinn && !l.has_shininess())) {
+        Fail(f, std::string("a ") + std::string(engine::LobeName(s.lobe)) + " level gives `" +
+                    wanted + "` and nothing else");
+      }
+      if (l.has_roughness()) level.roughness = CheckRange(f + ".roughness", l.roughness(), 0, 1);
+      if (l.has_exponent()) level.exponent = CheckRange(f + ".exponent", l.exponent(), 0, 1e6);
+      if (l.has_shininess()) level.shininess = CheckRange(f + ".shininess", l.shininess(), 0, 4e6);
+      if (l.has_size()) level.size = CheckSize(f + ".size", l.size(), engine::kMaxFaceSize);
+      s.levels.push_back(level);
+    }
+    job.specular = s;
+  }
+  job.pixel = Choose<engine::PixelType>(
+      "pixel", spec.pixel(),
+      {{"float", engine::PixelType::kFloat}, {"half", engine::PixelType::kHalf}},
+      engine::PixelType::kFloat);
+  if (!job.irradiance && !job.sh && !job.specular) {
+    Fail("spec", "asks for no output (give at least one of irradiance, sh, specular)");
+  }
+  return job;
+}
+
+}  // namespace probebake::service
