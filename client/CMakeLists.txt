@@ -1,1 +1,2 @@
 # client: the probebake CLI and editor plugins
+add_subdirectory(cli)

@@ -12,6 +12,7 @@ find_package(CLI11 CONFIG REQUIRED)
 find_package(OpenSSL REQUIRED)
 find_package(GTest CONFIG REQUIRED)
 find_package(benchmark CONFIG REQUIRED)
+find_package(prometheus-cpp CONFIG REQUIRED)  # prometheus-cpp::core, prometheus-cpp::pull
 
 # Debian's OpenImageIOTargets.cmake names /usr/include/opencv4, which does not exist.
 foreach(target OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util)

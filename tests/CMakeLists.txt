@@ -10,6 +10,8 @@ target_link_libraries(probebake_unit_tests PRIVATE probebake_spec probebake_engi
 target_compile_definitions(probebake_unit_tests PRIVATE
   PROBEBAKE_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
   PROBEBAKE_BUILD_DIR="${CMAKE_BINARY_DIR}")
+# The CLI tests run the real probebaked binary.
+add_dependencies(probebake_unit_tests probebaked)
 include(GoogleTest)
 gtest_discover_tests(probebake_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 

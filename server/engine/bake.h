@@ -17,6 +17,10 @@
 
 namespace probebake::engine {
 
+namespace opencl {
+class Runtime;
+}
+
 inline constexpr const char* kEngineVersion = "0.1.0";
 
 // What besides the job decides the output bytes (all of it goes into the cache key).
@@ -28,9 +32,23 @@ struct EngineIdentity {
   std::string driver;          // OpenCL driver version
 };
 
+// How far an approximate output is from the reference, as the manifest reports it
+// (`error_estimate`): measured on this bake where `samples` > 0, else the profile's documented
+// bound (from the unit tests and the benchmark on the probes).
+struct ErrorEstimate {
+  std::string metric = "relative_rms";  // sqrt(sum (out - ref)^2 / sum ref^2) over sampled RGB
+  std::optional<double> value;          // measured on this bake
+  std::optional<double> max_texel;      // largest per-texel sqrt(sum_c (out-ref)^2 / sum_c ref^2)
+  int samples = 0;                      // output texels measured
+  std::string against;                  // what `ref` is
+  double bound = 0.0;                   // documented bound of the profile
+  std::string bound_source;             // where the bound is established
+};
+
 struct SpecularLevelResult {
   CubeMap cube;
   LevelKernel kernel;
+  std::optional<ErrorEstimate> error_estimate;
 };
 
 struct BakeResult {
@@ -42,23 +60,33 @@ struct BakeResult {
   int face_size = 0;
   SanitizeStats sanitized;
   std::optional<CubeMap> irradiance;
+  std::optional<ErrorEstimate> irradiance_error;
   std::optional<ShCoefficients> sh;
+  std::optional<ErrorEstimate> sh_error;
   std::vector<SpecularLevelResult> specular;
   std::map<std::string, double> timings_ms;
   std::string key;
 };
 
 // Everything a bake runs on, created once per process by the composition root and passed in.
+// `opencl` = nullptr: the CPU reference only (profile defaults resolve to `reference`).
 struct EngineContext {
   Executor& executor;
   EngineIdentity identity;
+  opencl::Runtime* opencl = nullptr;
 };
+
+// The identity of a bake on `runtime` (nullptr: CPU only): its device, driver, build options and
+// the digest of the embedded kernel sources.
+EngineIdentity IdentityFor(const opencl::Runtime* runtime);
 
 // Resolves `job` against the probe and bakes it. Throws EngineError.
 BakeResult Bake(const Probe& probe, Job job, EngineContext& context, JobControl& control);
 
 // The canonical field-by-field encoding of everything that decides the output, and its SHA-256
-// (README, "Cache key"). `job` must be resolved.
+// (README, "Cache key"). `job` is the job as requested, before Resolve(): Bake() keys that, so a
+// cache finds a result from the input bytes' digest without decoding the probe. An empty
+// `identity.kernel_digest` means no OpenCL device (profile defaults resolve to `reference`).
 std::string CanonicalKeyText(const Job& job, const std::string& probe_digest,
                              const EngineIdentity& identity);
 

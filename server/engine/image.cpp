@@ -98,15 +98,19 @@ Image DecodeImage(std::span<const std::byte> bytes, const LoadLimits& limits,
   if (w <= 0 || h <= 0 || nc <= 0) {
     throw EngineError(ErrorCode::kMalformedInput, name + ": empty image");
   }
+  const std::int64_t decoded_bytes = static_cast<std::int64_t>(w) * h * nc * 4;
   if (w > limits.max_width || h > limits.max_height ||
-      static_cast<std::int64_t>(w) * h > limits.max_pixels || nc > limits.max_channels) {
+      static_cast<std::int64_t>(w) * h > limits.max_pixels || nc > limits.max_channels ||
+      decoded_bytes > limits.max_decoded_bytes) {
     throw EngineError(ErrorCode::kLimitExceeded,
                       name + ": " + std::to_string(w) + "x" + std::to_string(h) + " with " +
                           std::to_string(nc) + " channels is over the limits (" +
                           std::to_string(limits.max_width) + "x" +
                           std::to_string(limits.max_height) + ", " +
                           std::to_string(limits.max_pixels) + " pixels, " +
-                          std::to_string(limits.max_channels) + " channels)");
+                          std::to_string(limits.max_channels) + " channels, " +
+                          std::to_string(limits.max_decoded_bytes) +
+                          " decoded bytes; this one needs " + std::to_string(decoded_bytes) + ")");
   }
   // Pick R, G, B by name when present, else the first three (grey for 1-2 channels).
   int ch[3] = {0, std::min(1, nc - 1), std::min(2, nc - 1)};
@@ -161,6 +165,9 @@ std::int64_t WriteExr(const std::string& path, int width, int height, std::span<
                        pixel == PixelType::kHalf ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
   spec.attribute("compression", "zip");
   spec.attribute("Software", "probebake");
+  // OIIO stamps the time of writing as capDate unless DateTime is set; outputs must be
+  // reproducible byte for byte (equal cache keys, equal bytes), so no capture date is recorded.
+  spec.attribute("DateTime", "");
   auto out = OIIO::ImageOutput::create("openexr");
   if (!out || !out->open(path, spec)) {
     throw EngineError(ErrorCode::kIo, path + ": cannot open for writing" +

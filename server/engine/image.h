@@ -28,6 +28,10 @@ struct LoadLimits {
   int max_height = 32768;
   std::int64_t max_pixels = std::int64_t{1} << 28;  // 268 M pixels = 3 GiB as RGB float
   int max_channels = 64;
+  // width * height * channels * 4: the decoder reads every channel as float before keeping R, G,
+  // B. 4 GiB admits RGBA at max_pixels; a small, highly compressed file claiming many channels
+  // would otherwise ask for up to 64 GiB.
+  std::int64_t max_decoded_bytes = std::int64_t{1} << 32;
 };
 
 enum class ImageFormat { kUnknown, kOpenExr, kRadianceHdr };

@@ -30,6 +30,8 @@ std::string_view ProfileName(Profile v) {
   switch (v) {
     case Profile::kDefault: return "default";
     case Profile::kReference: return "reference";
+    case Profile::kHierarchical: return "hierarchical";
+    case Profile::kBruteForce: return "brute_force";
   }
   return "?";
 }
@@ -70,15 +72,40 @@ int LevelSizeForExponent(double p, int max_size) {
   return std::clamp(size, 1, max_size);
 }
 
-void Resolve(Job& job, int probe_face_size) {
+bool NeedsOpenCl(Profile p) { return p == Profile::kHierarchical || p == Profile::kBruteForce; }
+
+namespace {
+
+void RequireDevice(Profile p, bool opencl, const char* field) {
+  if (NeedsOpenCl(p) && !opencl) {
+    throw EngineError(ErrorCode::kDevice, std::string(field) + ": \"" +
+                                              std::string(ProfileName(p)) +
+                                              "\" runs on OpenCL, and no OpenCL device is configured");
+  }
+}
+
+}  // namespace
+
+void Resolve(Job& job, int probe_face_size, bool opencl) {
   if (!job.input.face_size) job.input.face_size = probe_face_size;
-  if (job.irradiance && job.irradiance->profile == Profile::kDefault) {
-    job.irradiance->profile = Profile::kReference;
+  if (job.irradiance) {
+    if (job.irradiance->profile == Profile::kDefault) {
+      job.irradiance->profile = opencl ? Profile::kHierarchical : Profile::kReference;
+    }
+    RequireDevice(job.irradiance->profile, opencl, "irradiance.profile");
   }
   if (job.sh && !job.sh->window_width) job.sh->window_width = job.sh->order;
   if (!job.specular) return;
   SpecularJob& spec = *job.specular;
-  if (spec.profile == Profile::kDefault) spec.profile = Profile::kReference;
+  if (spec.profile == Profile::kDefault) {
+    spec.profile = opencl && spec.lobe == Lobe::kGgx ? Profile::kHierarchical : Profile::kReference;
+  }
+  if (spec.profile == Profile::kHierarchical && spec.lobe != Lobe::kGgx) {
+    throw EngineError(ErrorCode::kInvalidSpec,
+                      "specular.profile: \"hierarchical\" filters the ggx lobe only (lobe is \"" +
+                          std::string(LobeName(spec.lobe)) + "\")");
+  }
+  RequireDevice(spec.profile, opencl, "specular.profile");
   if (!spec.size) spec.size = probe_face_size;
   const int max_size = *spec.size;
   for (std::size_t i = 0; i < spec.levels.size(); ++i) {

@@ -18,7 +18,11 @@ enum class Layout { kAuto, kLatLong, kCubeStack, kCrossH, kCrossV, kFaces };
 enum class SanitizePolicy { kClamp, kStrict };
 enum class Lobe { kGgx, kPhong, kBlinn };
 // kDefault is resolved to the best available profile for the output by Resolve().
-enum class Profile { kDefault, kReference };
+//   kReference:    the float64 brute force on the CPU (reference.h), the oracle.
+//   kHierarchical: OpenCL gather over a moment pyramid of the source (engine/opencl/gather_plan.h);
+//                  GGX levels and irradiance; the default for both when an OpenCL device is there.
+//   kBruteForce:   the reference definition in float32 on OpenCL, with compensated sums.
+enum class Profile { kDefault, kReference, kHierarchical, kBruteForce };
 enum class EdgeFixup { kNone, kBlend, kBlend2, kBent, kWarp };
 enum class PixelType { kFloat, kHalf };
 
@@ -103,8 +107,14 @@ double GgxEquivalentPhongExponent(double alpha);
 // S = 2^ceil(log2(4 sqrt(p))), clamped to [1, max_size].
 int LevelSizeForExponent(double p, int max_size);
 
+// True for the profiles that run on OpenCL.
+bool NeedsOpenCl(Profile p);
+
 // Fills the defaults that depend on the probe's face size and turns each level into its kernel.
-// Throws EngineError(kInvalidSpec) naming the field for combinations a spec validator cannot see.
-void Resolve(Job& job, int probe_face_size);
+// Profile defaults: with an OpenCL device (`opencl`), irradiance and GGX levels get kHierarchical;
+// without one, and for Phong/Blinn lobes, kReference. Throws EngineError(kInvalidSpec) naming the
+// field for combinations a spec validator cannot see (a profile that does not support the lobe),
+// EngineError(kDevice) for an OpenCL profile asked for where there is no OpenCL device.
+void Resolve(Job& job, int probe_face_size, bool opencl = true);
 
 }  // namespace probebake::engine

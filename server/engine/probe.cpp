@@ -135,32 +135,96 @@ std::array<float, 3> SampleCubeBilinear(const CubeMap& cube, const glm::dvec3& d
   return out;
 }
 
+namespace {
+
+// Integral over t in [a, b] (t = u W - 0.5, pixel centres at integers, longitude wrapping) of the
+// linear interpolant of row y, summed segment by segment (no running totals, so no cancellation
+// and no negative results for non-negative rows).
+double RowIntegral(const Image& img, int y, int channel, double a, double b) {
+  const int w = img.width;
+  double sum = 0;
+  for (double x0 = std::floor(a); x0 < b; x0 += 1.0) {
+    const double s0 = std::max(a, x0), s1 = std::min(b, x0 + 1.0);
+    if (s1 <= s0) continue;
+    int x = static_cast<int>(x0) % w;
+    if (x < 0) x += w;
+    const double l0 = img.Pixel(x, y)[channel], l1 = img.Pixel((x + 1) % w, y)[channel];
+    sum += (s1 - s0) * (l0 + (l1 - l0) * (0.5 * (s0 + s1) - x0));
+  }
+  return sum;
+}
+
+// A lat-long tap whose longitude footprint matches the sample it stands for: `footprint` is the
+// sample's angular width in radians. Where that spans more than one pixel in longitude (towards
+// the poles, where a pixel's width is 2 pi sin(theta) / W), each of the two rows is averaged over
+// the footprint instead of being read at one point, so a narrow pixel (a sun near the zenith) is
+// neither skipped nor counted many times over. Elsewhere this is the plain bilinear tap.
+std::array<float, 3> SampleLatLongFootprint(const Image& img, const glm::dvec3& d,
+                                            double footprint) {
+  const double sin_theta = std::sqrt(std::max(0.0, 1.0 - d.y * d.y));
+  const double width_px = sin_theta > 0.0
+                              ? footprint / sin_theta * img.width / (2.0 * kPi)
+                              : static_cast<double>(img.width);
+  if (width_px <= 1.0) return SampleLatLongBilinear(img, d);
+  const double half = 0.5 * std::min(width_px, static_cast<double>(img.width));
+  double u, v;
+  DirectionToLatLong(d, &u, &v);
+  const double fx = u * img.width - 0.5, fy = v * img.height - 0.5;
+  const double y0f = std::floor(fy), ty = fy - y0f;
+  const int y0 = std::clamp(static_cast<int>(y0f), 0, img.height - 1);
+  const int y1 = std::clamp(static_cast<int>(y0f) + 1, 0, img.height - 1);
+  std::array<float, 3> out;
+  for (int k = 0; k < 3; ++k) {
+    const double top = RowIntegral(img, y0, k, fx - half, fx + half) / (2.0 * half);
+    const double bot = RowIntegral(img, y1, k, fx - half, fx + half) / (2.0 * half);
+    out[k] = static_cast<float>(top + (bot - top) * ty);
+  }
+  return out;
+}
+
+}  // namespace
+
 CubeMap LatLongToCube(const Image& latlong, int size, double rotation_deg) {
   // Sample spacing: a cube texel spans at most 2/S radians (face centre); a lat-long pixel spans
-  // pi/H in latitude. k sub-samples per axis keep the spacing under half a source pixel.
+  // pi/H in latitude. k sub-samples per axis keep the spacing under half a source pixel in
+  // latitude; in longitude each tap averages over the sample's own width (SampleLatLongFootprint).
+  // k is not capped: k ~ 4H / (pi S) on 6 S^2 texels costs ~10 H^2 taps whatever the face size.
   const double texel_angle = 2.0 / size;
   const double pixel_angle = kPi / latlong.height;
-  const int k = std::clamp(static_cast<int>(std::ceil(2.0 * texel_angle / pixel_angle)), 2, 16);
+  const int k = std::max(2, static_cast<int>(std::ceil(2.0 * texel_angle / pixel_angle)));
   const double rot = rotation_deg * kPi / 180.0;
   const double cr = std::cos(rot), sr = std::sin(rot);
   CubeMap cube(size);
   const int n = size * k;  // sub-texel grid per face
-  const std::vector<double> sub_omega = FaceSolidAngles(n);
+  // Sub-sample solid angles from two rows of corner terms at a time (memory O(k), not O(n^2)):
+  // Omega = A(x0,y0) - A(x0,y1) - A(x1,y0) + A(x1,y1), A(x,y) = atan2(xy, sqrt(x^2+y^2+1)).
+  const auto corner = [](double x, double y) {
+    return std::atan2(x * y, std::sqrt(x * x + y * y + 1.0));
+  };
+  std::vector<double> a_top(k + 1), a_bottom(k + 1);
   for (int f = 0; f < kFaceCount; ++f) {
     for (int j = 0; j < size; ++j) {
       for (int i = 0; i < size; ++i) {
         double acc[3] = {0, 0, 0}, wsum = 0;
+        const auto corner_row = [&](int gj, std::vector<double>& row) {
+          const double y = -1.0 + 2.0 * gj / n;
+          for (int a = 0; a <= k; ++a) row[a] = corner(-1.0 + 2.0 * (i * k + a) / n, y);
+        };
+        corner_row(j * k, a_top);
         for (int sj = 0; sj < k; ++sj) {
+          corner_row(j * k + sj + 1, a_bottom);
           for (int si = 0; si < k; ++si) {
             const int gi = i * k + si, gj = j * k + sj;
             glm::dvec3 d = TexelDirection(f, gi, gj, n);
-            // The probe turned by +rot about +Y: look up the source at the inverse rotation.
-            d = {cr * d.x + sr * d.z, d.y, -sr * d.x + cr * d.z};
-            const auto s = SampleLatLongBilinear(latlong, d);
-            const double w = sub_omega[static_cast<std::size_t>(gj) * n + gi];
+            // The probe turned by +rot about +Y (+Z towards +X): look up the source at the
+            // inverse rotation R(-rot) d.
+            d = {cr * d.x - sr * d.z, d.y, sr * d.x + cr * d.z};
+            const double w = a_top[si] - a_bottom[si] - a_top[si + 1] + a_bottom[si + 1];
+            const auto s = SampleLatLongFootprint(latlong, d, std::sqrt(w));
             for (int c = 0; c < 3; ++c) acc[c] += w * s[c];
             wsum += w;
           }
+          std::swap(a_top, a_bottom);
         }
         float* o = cube.Texel(f, i, j);
         for (int c = 0; c < 3; ++c) o[c] = static_cast<float>(acc[c] / wsum);
@@ -224,7 +288,7 @@ CubeMap ApplyRotationToCube(const CubeMap& cube, double rotation_deg) {
         for (int sj = 0; sj < k; ++sj)
           for (int si = 0; si < k; ++si) {
             glm::dvec3 d = TexelDirection(f, i * k + si, j * k + sj, n);
-            d = {cr * d.x + sr * d.z, d.y, -sr * d.x + cr * d.z};
+            d = {cr * d.x - sr * d.z, d.y, sr * d.x + cr * d.z};  // R(-rot) d, as in LatLongToCube
             const auto s = SampleCubeBilinear(cube, d);
             const double w = sub_omega[static_cast<std::size_t>(j * k + sj) * n + i * k + si];
             for (int c = 0; c < 3; ++c) acc[c] += w * s[c];

@@ -52,8 +52,11 @@ Probe LoadProbeFaces(const std::array<std::vector<std::byte>, 6>& faces, const I
                      const LoadLimits& limits, const std::string& name);
 
 // Lat-long image -> cube of face size `size`: each texel is the solid-angle-weighted mean of k x k
-// sub-texel samples (k chosen so samples are no further apart than half a source pixel, at least
-// 2), each a bilinear tap of the lat-long image. `rotation_deg` rotates the probe about +Y.
+// sub-texel samples (k chosen so samples are no further apart than half a source pixel in
+// latitude, at least 2), each a bilinear tap of the lat-long image whose longitude footprint is
+// widened to the sample's own width where that spans more than a pixel (towards the poles), so
+// narrow polar pixels are averaged, not point-sampled. `rotation_deg` rotates the probe about +Y,
+// positive turning +Z towards +X: out(d) = in(R(-rotation) d).
 CubeMap LatLongToCube(const Image& latlong, int size, double rotation_deg = 0.0);
 
 // Cube -> lat-long image (previews, round-trip tests): each pixel averages 2x2 bilinear cube taps.

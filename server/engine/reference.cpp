@@ -82,7 +82,9 @@ Sums GatherPhong(const SourceTexels& s, double rx, double ry, double rz, double 
     const double c = rx * s.x[j] + ry * s.y[j] + rz * s.z[j];
     if (c <= 0.0) continue;  // exactly zero weight
     const double dx = rx - s.x[j], dy = ry - s.y[j], dz = rz - s.z[j];
-    const double one_minus_c = 0.5 * (dx * dx + dy * dy + dz * dz);
+    // For c just above 0 the two roundings can give 1 - c a hair above 1, where log1p is NaN:
+    // clamp to 1 (the weight is 0 there anyway).
+    const double one_minus_c = std::min(0.5 * (dx * dx + dy * dy + dz * dz), 1.0);
     const double wj = s.omega[j] * (p == 0.0 ? 1.0 : std::exp(p * std::log1p(-one_minus_c)));
     w += wj;
     ar += wj * s.r[j];

@@ -2,17 +2,23 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <iterator>
+#include <memory>
 #include <sstream>
 
+#include "cache/cache_key.h"
+#include "cache/result_cache.h"
 #include "engine/bake.h"
 #include "engine/errors.h"
 #include "engine/executor.h"
 #include "engine/output_dir.h"
 #include "engine/probe.h"
+#include "service/engine_context.h"
 #include "service/exit_codes.h"
 #include "service/spec_convert.h"
 
@@ -73,33 +79,116 @@ std::string ReadText(const std::string& path) {
   return s.str();
 }
 
+void WriteBytes(const fs::path& path, const std::string& bytes) {
+  std::ofstream out(path, std::ios::binary);
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+  if (!out.flush()) throw EngineError(ErrorCode::kIo, path.string() + ": cannot write");
+}
+
+// The files of an output folder as blobs, sorted by name.
+std::vector<cache::CachedFile> ReadOutputs(const std::string& dir) {
+  std::vector<cache::CachedFile> files;
+  for (const auto& entry : fs::directory_iterator(dir)) {
+    if (!entry.is_regular_file()) continue;
+    std::ifstream in(entry.path(), std::ios::binary);
+    auto bytes = std::make_shared<std::string>(std::istreambuf_iterator<char>(in),
+                                               std::istreambuf_iterator<char>());
+    if (!in.eof() && in.fail())
+      throw EngineError(ErrorCode::kIo, entry.path().string() + ": cannot read back");
+    files.push_back({entry.path().filename().string(), cache::DigestOf(*bytes), bytes});
+  }
+  std::sort(files.begin(), files.end(),
+            [](const cache::CachedFile& a, const cache::CachedFile& b) { return a.path < b.path; });
+  return files;
+}
+
 }  // namespace
 
 int RunBakeCommand(const BakeCommandOptions& options) {
+  const auto t0 = std::chrono::steady_clock::now();
+  const auto ms = [&t0] {
+    return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+  };
   try {
     engine::Job job = ToEngineJob(ParseSpecJson(ReadText(options.spec)));
-    engine::Probe probe;
-    if (fs::is_directory(options.probe)) {
+    // The probe's bytes: one file, or six faces in face order.
+    std::vector<std::vector<std::byte>> inputs;
+    const bool folder = fs::is_directory(options.probe);
+    if (folder) {
       if (job.input.layout != engine::Layout::kAuto && job.input.layout != engine::Layout::kFaces) {
         throw EngineError(ErrorCode::kInvalidSpec,
                           "input.layout: " + options.probe + " is a folder, which holds six faces");
       }
-      const auto files = FindFaceFiles(options.probe);
-      std::array<std::vector<std::byte>, 6> faces;
-      for (int f = 0; f < 6; ++f) faces[f] = engine::ReadFileBytes(files[f], options.limits);
+      for (const std::string& f : FindFaceFiles(options.probe))
+        inputs.push_back(engine::ReadFileBytes(f, options.limits));
       job.input.layout = engine::Layout::kFaces;
-      probe = engine::LoadProbeFaces(faces, job.input, options.limits, options.probe);
     } else {
-      const auto bytes = engine::ReadFileBytes(options.probe, options.limits);
-      probe = engine::LoadProbe(bytes, job.input, options.limits, options.probe);
+      inputs.push_back(engine::ReadFileBytes(options.probe, options.limits));
     }
     engine::Executor executor(options.threads);
     StderrProgress control(options.quiet);
-    engine::EngineContext context{executor, engine::EngineIdentity{}};
+    std::unique_ptr<engine::opencl::Runtime> opencl;
+    if (!options.no_opencl) {
+      const engine::opencl::RuntimeConfig config = engine::opencl::WithEnvironment(options.opencl);
+      try {
+        opencl = std::make_unique<engine::opencl::Runtime>(config);
+      } catch (const EngineError& e) {
+        // A device that was asked for by name must exist; with none asked for, run on the CPU.
+        if (!config.platform.empty() || !config.device.empty()) throw;
+        std::fprintf(stderr, "probebaked: no OpenCL device, baking with the CPU reference: %s\n",
+                     e.what());
+      }
+    }
+    engine::EngineContext context = MakeEngineContext(executor, opencl.get());
+
+    std::unique_ptr<cache::ResultCache> results;
+    std::string key;
+    if (!options.no_cache) {
+      results = std::make_unique<cache::ResultCache>(
+          options.cache_dir.empty() ? cache::DefaultCacheDir() : options.cache_dir,
+          options.cache_max_bytes);
+      std::vector<std::span<const std::byte>> spans(inputs.begin(), inputs.end());
+      key = cache::ResultKey(job, spans, context.identity);
+      if (const auto hit = results->Lookup(key)) {
+        engine::PublishOutputDir(options.out, [&](const std::string& tmp) {
+          for (const cache::CachedFile& f : *hit) WriteBytes(fs::path(tmp) / f.path, *f.bytes);
+        });
+        // From reading the spec to the published folder (process start-up not included).
+        if (!options.quiet)
+          std::fprintf(stderr, "probebaked: cache hit %s (%.1f ms)\n", key.c_str(), ms());
+        std::cout << fs::absolute(options.out).lexically_normal().string() << "/manifest.json\n";
+        return kExitOk;
+      }
+    }
+
+    engine::Probe probe;
+    if (folder) {
+      std::array<std::vector<std::byte>, 6> faces;
+      for (int f = 0; f < 6; ++f) faces[f] = std::move(inputs[f]);
+      probe = engine::LoadProbeFaces(faces, job.input, options.limits, options.probe);
+    } else {
+      probe = engine::LoadProbe(inputs[0], job.input, options.limits, options.probe);
+    }
     const engine::BakeResult result = engine::Bake(probe, std::move(job), context, control);
+    std::vector<cache::CachedFile> outputs;
     engine::PublishOutputDir(options.out, [&](const std::string& tmp) {
       engine::WriteBakeOutputs(result, tmp);
+      if (results) outputs = ReadOutputs(tmp);
     });
+    if (results) {
+      // The cache is an optimisation: a result it cannot take still is a successful bake.
+      try {
+        if (results->Store(key, outputs) == cache::PutOutcome::kNondeterministic) {
+          std::fprintf(stderr,
+                       "probebaked: warning: key %s was cached with other output bytes "
+                       "(non-deterministic bake); the cached entry is kept\n",
+                       key.c_str());
+        }
+      } catch (const EngineError& e) {
+        std::fprintf(stderr, "probebaked: warning: result not cached: %s\n", e.what());
+      }
+    }
+    if (!options.quiet) std::fprintf(stderr, "probebaked: baked in %.1f ms\n", ms());
     std::cout << fs::absolute(options.out).lexically_normal().string() << "/manifest.json\n";
     return kExitOk;
   } catch (const EngineError& e) {

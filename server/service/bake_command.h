@@ -1,9 +1,11 @@
 // `probebaked bake PROBE --spec SPEC.json --out DIR`: one bake in-process, no network.
 #pragma once
 
+#include <cstdint>
 #include <string>
 
 #include "engine/image.h"
+#include "engine/opencl/runtime.h"
 
 namespace probebake::service {
 
@@ -14,6 +16,16 @@ struct BakeCommandOptions {
   unsigned threads = 0;
   engine::LoadLimits limits;
   bool quiet = false;
+  // OpenCL device (README, "OpenCL"); PROBEBAKE_CL_* variables override it. Without a usable
+  // device (or with no_opencl) the bake runs the CPU reference only.
+  engine::opencl::RuntimeConfig opencl;
+  bool no_opencl = false;
+  // The local result cache (README, "Cache"): a bake whose key is there is written from it
+  // without baking; a successful bake is stored. Empty: cache::DefaultCacheDir()
+  // ($XDG_CACHE_HOME/probebake, else ~/.cache/probebake).
+  std::string cache_dir;
+  std::int64_t cache_max_bytes = std::int64_t{4} << 30;  // byte cap of the cached blobs
+  bool no_cache = false;
 };
 
 // Returns the process exit code; messages go to stderr, the output folder to stdout.

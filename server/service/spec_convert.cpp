@@ -53,7 +53,10 @@ int CheckSize(const std::string& field, std::uint32_t v, int hi) {
 }
 
 engine::Profile ParseProfile(const std::string& field, const std::string& v) {
-  return Choose<engine::Profile>(field, v, {{"reference", engine::Profile::kReference}},
+  return Choose<engine::Profile>(field, v,
+                                 {{"reference", engine::Profile::kReference},
+                                  {"hierarchical", engine::Profile::kHierarchical},
+                                  {"brute_force", engine::Profile::kBruteForce}},
                                  engine::Profile::kDefault);
 }
 

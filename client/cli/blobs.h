@@ -1,0 +1,38 @@
+// Content-addressed transfers: local files as blobs, uploads of what the server lacks in chunks of
+// at most 1 MiB, and verified downloads.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "probebake/v1/service.grpc.pb.h"
+
+namespace probebake::cli {
+
+// Largest chunk sent or accepted: 1 MiB (gRPC's default message limit is 4 MiB with framing).
+inline constexpr std::size_t kChunkBytes = std::size_t{1} << 20;
+
+struct LocalBlob {
+  std::string path;
+  std::string bytes;
+  v1::Digest digest;
+};
+
+// Reads and hashes a file. Throws IoError.
+LocalBlob ReadLocalBlob(const std::string& path);
+
+// Asks which blobs the server lacks and uploads those. `uploaded_bytes` (optional) receives the
+// number of bytes sent.
+grpc::Status UploadMissing(v1::ProbeBake::Stub& stub, const std::vector<const LocalBlob*>& blobs,
+                           std::int64_t* uploaded_bytes);
+
+// Uploads one blob in chunks.
+grpc::Status UploadBlob(v1::ProbeBake::Stub& stub, const LocalBlob& blob);
+
+// Downloads a blob into `path`, checking the offsets, the size and the SHA-256 (a mismatch is
+// DATA_LOSS and the file is removed). Local write failures throw IoError.
+grpc::Status DownloadBlob(v1::ProbeBake::Stub& stub, const v1::Digest& digest,
+                          const std::string& path);
+
+}  // namespace probebake::cli

@@ -1,0 +1,398 @@
+#include "cli/commands.h"
+
+#include <google/protobuf/util/json_util.h>
+
+#include <chrono>
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <optional>
+#include <sstream>
+#include <thread>
+
+#include "cli/blobs.h"
+#include "cli/connection.h"
+#include "cli/events.h"
+#include "cli/exit_codes.h"
+#include "cli/output_folder.h"
+#include "cli/probe_files.h"
+#include "probebake/v1/service.grpc.pb.h"
+
+namespace probebake::cli {
+
+namespace fs = std::filesystem;
+
+namespace {
+
+// A gRPC failure thrown out of a callback.
+class StatusError : public std::runtime_error {
+ public:
+  explicit StatusError(grpc::Status status)
+      : std::runtime_error(status.error_message()), status_(std::move(status)) {}
+  const grpc::Status& status() const { return status_; }
+
+ private:
+  grpc::Status status_;
+};
+
+std::string_view CodeName(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK:
+      return "OK";
+    case grpc::StatusCode::CANCELLED:
+      return "CANCELLED";
+    case grpc::StatusCode::INVALID_ARGUMENT:
+      return "INVALID_ARGUMENT";
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return "DEADLINE_EXCEEDED";
+    case grpc::StatusCode::NOT_FOUND:
+      return "NOT_FOUND";
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      return "RESOURCE_EXHAUSTED";
+    case grpc::StatusCode::FAILED_PRECONDITION:
+      return "FAILED_PRECONDITION";
+    case grpc::StatusCode::UNAVAILABLE:
+      return "UNAVAILABLE";
+    case grpc::StatusCode::DATA_LOSS:
+      return "DATA_LOSS";
+    case grpc::StatusCode::INTERNAL:
+      return "INTERNAL";
+    case grpc::StatusCode::UNIMPLEMENTED:
+      return "UNIMPLEMENTED";
+    default:
+      return "UNKNOWN";
+  }
+}
+
+int Report(const grpc::Status& status) {
+  std::fprintf(stderr, "probebake: error [%s]: %s\n",
+               std::string(CodeName(status.error_code())).c_str(), status.error_message().c_str());
+  return ExitCodeForStatus(status.error_code());
+}
+
+std::string ReadText(const std::string& path) {
+  std::ifstream in(path);
+  if (!in) throw IoError(path + ": cannot open");
+  std::ostringstream s;
+  s << in.rdbuf();
+  return s.str();
+}
+
+// The JSON spec with protobuf's JSON mapping; semantic checks are the server's (or validate's).
+grpc::Status ParseSpec(const std::string& path, v1::BakeSpec* spec) {
+  std::string text;
+  try {
+    text = ReadText(path);
+  } catch (const IoError& e) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, e.what());
+  }
+  google::protobuf::util::JsonParseOptions options;
+  options.ignore_unknown_fields = false;
+  const auto s = google::protobuf::util::JsonStringToMessage(text, spec, options);
+  if (!s.ok()) {
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
+                        path + ": spec: " + std::string(s.message().data(), s.message().size()));
+  }
+  return grpc::Status::OK;
+}
+
+// A file name from the server that is safe to create inside the output folder.
+bool SafeOutputName(const std::string& name) {
+  return !name.empty() && name != "." && name != ".." && name.find('/') == std::string::npos &&
+         name.find('\0') == std::string::npos && name.front() != '.';
+}
+
+// Downloads every output of `done` into `out`, published atomically.
+int WriteOutputs(v1::ProbeBake::Stub& stub, const v1::Done& done, const std::string& out) {
+  bool has_manifest = false;
+  for (const v1::OutputFile& f : done.outputs()) {
+    if (!SafeOutputName(f.path())) {
+      return Report(grpc::Status(grpc::StatusCode::INTERNAL,
+                                 "the server named an output \"" + f.path() + "\"; refusing it"));
+    }
+    has_manifest = has_manifest || f.path() == "manifest.json";
+  }
+  if (!has_manifest) {
+    return Report(
+        grpc::Status(grpc::StatusCode::INTERNAL, "the server's outputs have no manifest.json"));
+  }
+  try {
+    PublishOutputFolder(out, [&](const std::string& tmp) {
+      for (const v1::OutputFile& f : done.outputs()) {
+        const grpc::Status s = DownloadBlob(stub, f.digest(), tmp + "/" + f.path());
+        if (!s.ok()) throw StatusError(s);
+      }
+    });
+  } catch (const StatusError& e) {
+    return Report(e.status());
+  } catch (const IoError& e) {
+    std::fprintf(stderr, "probebake: error [io]: %s\n", e.what());
+    return kExitIo;
+  }
+  return kExitOk;
+}
+
+std::optional<std::chrono::system_clock::time_point> Deadline(double seconds) {
+  if (seconds <= 0) return std::nullopt;
+  return std::chrono::system_clock::now() +
+         std::chrono::duration_cast<std::chrono::system_clock::duration>(
+             std::chrono::duration<double>(seconds));
+}
+
+// Streams WatchJob after `r.last_seq` and merges what it delivers into `r`.
+void Watch(v1::ProbeBake::Stub& stub, StreamResult& r, EventPrinter& printer,
+           std::optional<std::chrono::system_clock::time_point> deadline,
+           InterruptWatcher& interrupt) {
+  grpc::ClientContext context;
+  if (deadline) context.set_deadline(*deadline);
+  interrupt.Arm([&context] { context.TryCancel(); });
+  v1::WatchJobRequest request;
+  request.set_job_id(r.job_id);
+  request.set_after_seq(r.last_seq);
+  auto reader = stub.WatchJob(&context, request);
+  StreamResult w = ReadEvents(*reader, printer);
+  interrupt.Disarm();
+  r.status = w.status;
+  if (w.last_seq > 0) r.last_seq = w.last_seq;
+  if (w.done) r.done = w.done;
+  if (w.failed) r.failed = w.failed;
+}
+
+// After a lost stream (UNAVAILABLE without a last event), re-attaches a few times.
+void ReattachIfLost(v1::ProbeBake::Stub& stub, StreamResult& r, EventPrinter& printer,
+                    std::optional<std::chrono::system_clock::time_point> deadline,
+                    InterruptWatcher& interrupt) {
+  for (int attempt = 0; attempt < 5; ++attempt) {
+    if (interrupt.interrupted() || r.done || r.failed || r.job_id.empty() ||
+        r.status.error_code() != grpc::StatusCode::UNAVAILABLE) {
+      return;
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(500 * (attempt + 1)));
+    Watch(stub, r, printer, deadline, interrupt);
+  }
+}
+
+int CancelAfterInterrupt(v1::ProbeBake::Stub& stub, const StreamResult& r) {
+  if (!r.job_id.empty() && !r.done && !r.failed) {
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
+    v1::CancelJobRequest request;
+    request.set_job_id(r.job_id);
+    v1::CancelJobResponse response;
+    const grpc::Status s = stub.CancelJob(&context, request, &response);
+    std::fprintf(stderr, "probebake: interrupted; %s %s\n", r.job_id.c_str(),
+                 s.ok() ? "cancelled" : ("could not be cancelled: " + s.error_message()).c_str());
+  } else {
+    std::fprintf(stderr, "probebake: interrupted\n");
+  }
+  return kExitCancelled;
+}
+
+// The outcome of a finished stream: writes the outputs or reports the failure.
+int Conclude(v1::ProbeBake::Stub& stub, const StreamResult& r, const CommonOptions& common,
+             const std::string& out) {
+  if (r.done && r.status.ok()) {
+    const int rc = WriteOutputs(stub, *r.done, out);
+    if (rc == kExitOk && !common.json) {
+      std::printf("%s/manifest.json\n", fs::absolute(out).lexically_normal().string().c_str());
+    }
+    return rc;
+  }
+  if (r.failed) {
+    return Report(
+        grpc::Status(static_cast<grpc::StatusCode>(r.failed->code()), r.failed->message()));
+  }
+  if (r.status.ok()) {
+    return Report(grpc::Status(grpc::StatusCode::INTERNAL, "the stream ended without a result"));
+  }
+  return Report(r.status);
+}
+
+}  // namespace
+
+int RunBake(const CommonOptions& common, const BakeOptions& options, InterruptWatcher& interrupt) {
+  v1::BakeRequest request;
+  if (grpc::Status s = ParseSpec(options.spec, request.mutable_spec()); !s.ok()) return Report(s);
+  std::vector<LocalBlob> blobs;
+  try {
+    CheckOutputFolder(options.out);
+    for (const std::string& f : ProbeFiles(options.probe)) blobs.push_back(ReadLocalBlob(f));
+  } catch (const IoError& e) {
+    std::fprintf(stderr, "probebake: error [io]: %s\n", e.what());
+    return fs::exists(options.probe) ? kExitIo : kExitBadInput;
+  }
+  if (blobs.size() == 1) {
+    *request.mutable_probe() = blobs[0].digest;
+  } else {
+    for (const LocalBlob& b : blobs) *request.add_faces() = b.digest;
+  }
+  request.set_probe_name(fs::path(options.probe).filename().string().substr(0, 256));
+  std::vector<const LocalBlob*> pointers;
+  for (const LocalBlob& b : blobs) pointers.push_back(&b);
+
+  std::shared_ptr<grpc::Channel> channel;
+  try {
+    channel = Connect(ResolveServer(common.server), !common.quiet && !common.json);
+  } catch (const ConnectError& e) {
+    std::fprintf(stderr, "probebake: error [UNAVAILABLE]: %s\n", e.what());
+    return kExitUnavailable;
+  }
+  auto stub = v1::ProbeBake::NewStub(channel);
+  EventPrinter printer(EventPrinter::ChooseMode(common.json, common.quiet));
+  const auto deadline = Deadline(options.timeout_seconds);
+
+  StreamResult r;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    // Upload what the server lacks; a blob evicted between upload and Bake is sent again once.
+    if (grpc::Status s = UploadMissing(*stub, pointers, nullptr); !s.ok()) return Report(s);
+    grpc::ClientContext context;
+    if (deadline) context.set_deadline(*deadline);
+    interrupt.Arm([&context] { context.TryCancel(); });
+    auto reader = stub->Bake(&context, request);
+    r = ReadEvents(*reader, printer);
+    interrupt.Disarm();
+    if (!(r.status.error_code() == grpc::StatusCode::FAILED_PRECONDITION && r.job_id.empty()))
+      break;
+  }
+  ReattachIfLost(*stub, r, printer, deadline, interrupt);
+  if (interrupt.interrupted()) return CancelAfterInterrupt(*stub, r);
+  return Conclude(*stub, r, common, options.out);
+}
+
+int RunFetch(const CommonOptions& common, const std::string& job_id, const std::string& out,
+             InterruptWatcher& interrupt) {
+  try {
+    CheckOutputFolder(out);
+  } catch (const IoError& e) {
+    std::fprintf(stderr, "probebake: error [io]: %s\n", e.what());
+    return kExitIo;
+  }
+  std::shared_ptr<grpc::Channel> channel;
+  try {
+    channel = Connect(ResolveServer(common.server), false);
+  } catch (const ConnectError& e) {
+    std::fprintf(stderr, "probebake: error [UNAVAILABLE]: %s\n", e.what());
+    return kExitUnavailable;
+  }
+  auto stub = v1::ProbeBake::NewStub(channel);
+  EventPrinter printer(EventPrinter::ChooseMode(common.json, common.quiet));
+  StreamResult r;
+  r.job_id = job_id;
+  Watch(*stub, r, printer, std::nullopt, interrupt);
+  ReattachIfLost(*stub, r, printer, std::nullopt, interrupt);
+  if (interrupt.interrupted()) {
+    std::fprintf(stderr, "probebake: interrupted (the job keeps running)\n");
+    return kExitCancelled;
+  }
+  return Conclude(*stub, r, common, out);
+}
+
+namespace {
+
+template <typename Call>
+int Unary(const CommonOptions& common, Call&& call) {
+  std::shared_ptr<grpc::Channel> channel;
+  try {
+    channel = Connect(ResolveServer(common.server), false);
+  } catch (const ConnectError& e) {
+    std::fprintf(stderr, "probebake: error [UNAVAILABLE]: %s\n", e.what());
+    return kExitUnavailable;
+  }
+  auto stub = v1::ProbeBake::NewStub(channel);
+  grpc::ClientContext context;
+  context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
+  return call(*stub, context);
+}
+
+void PrintJob(const v1::JobStatus& s) {
+  static const char* kStates[] = {"unspecified", "queued", "running", "succeeded", "failed"};
+  const int state = s.state() >= 0 && s.state() <= 4 ? s.state() : 0;
+  std::printf("%s %s", s.job_id().c_str(), kStates[state]);
+  const v1::BakeEvent& e = s.last_event();
+  if (e.has_queued()) std::printf(" (position %u)", e.queued().position());
+  if (e.has_progress()) {
+    std::printf(" (stage %u/%u %s, %.0f%%)", e.progress().stage_index(), e.progress().stage_count(),
+                e.progress().stage().c_str(), 100 * e.progress().fraction());
+  }
+  if (e.has_failed())
+    std::printf(" [%s] %s", e.failed().code_name().c_str(), e.failed().message().c_str());
+  if (e.has_done())
+    std::printf(" (%d files, key %s)", e.done().outputs_size(), e.done().key().c_str());
+  std::printf("\n");
+}
+
+}  // namespace
+
+int RunStatus(const CommonOptions& common, const std::string& job_id) {
+  return Unary(common, [&](v1::ProbeBake::Stub& stub, grpc::ClientContext& context) {
+    if (job_id.empty()) {
+      v1::ServerInfoResponse info;
+      if (grpc::Status s = stub.ServerInfo(&context, v1::ServerInfoRequest(), &info); !s.ok())
+        return Report(s);
+      if (common.json) {
+        std::printf("%s\n", ToJsonLine(info).c_str());
+      } else {
+        std::printf("%s: %u running, %u queued, %s\n", info.version().c_str(), info.running_jobs(),
+                    info.queued_jobs(), info.accepting_jobs() ? "accepting jobs" : "shutting down");
+      }
+      return static_cast<int>(kExitOk);
+    }
+    v1::GetJobRequest request;
+    request.set_job_id(job_id);
+    v1::JobStatus status;
+    if (grpc::Status s = stub.GetJob(&context, request, &status); !s.ok()) return Report(s);
+    if (common.json) {
+      std::printf("%s\n", ToJsonLine(status).c_str());
+    } else {
+      PrintJob(status);
+    }
+    return static_cast<int>(kExitOk);
+  });
+}
+
+int RunCancel(const CommonOptions& common, const std::string& job_id) {
+  return Unary(common, [&](v1::ProbeBake::Stub& stub, grpc::ClientContext& context) {
+    v1::CancelJobRequest request;
+    request.set_job_id(job_id);
+    v1::CancelJobResponse response;
+    if (grpc::Status s = stub.CancelJob(&context, request, &response); !s.ok()) return Report(s);
+    if (common.json) {
+      std::printf("%s\n", ToJsonLine(response).c_str());
+    } else {
+      std::printf("%s %s\n", job_id.c_str(),
+                  response.state() == v1::JOB_STATE_RUNNING     ? "stopping at its next dispatch"
+                  : response.state() == v1::JOB_STATE_SUCCEEDED ? "had already succeeded"
+                                                                : "cancelled");
+    }
+    return static_cast<int>(kExitOk);
+  });
+}
+
+int RunInfo(const CommonOptions& common) {
+  return Unary(common, [&](v1::ProbeBake::Stub& stub, grpc::ClientContext& context) {
+    v1::ServerInfoResponse info;
+    if (grpc::Status s = stub.ServerInfo(&context, v1::ServerInfoRequest(), &info); !s.ok())
+      return Report(s);
+    if (common.json) {
+      std::printf("%s\n", ToJsonLine(info).c_str());
+      return static_cast<int>(kExitOk);
+    }
+    std::string profiles;
+    for (const std::string& p : info.profiles()) profiles += (profiles.empty() ? "" : ", ") + p;
+    const v1::Limits& l = info.limits();
+    std::printf(
+        "version         %s\nengine          %s\nkernel digest   %s\ndevice          %s\n"
+        "driver          %s\nprofiles        %s\nbakes           %u at a time, %u more may queue\n"
+        "max blob        %lld bytes (chunks of %lld)\nmax probe       %lld pixels\n"
+        "now             %u running, %u queued, %s\n",
+        info.version().c_str(), info.engine_version().c_str(), info.kernel_digest().c_str(),
+        info.device().c_str(), info.driver().empty() ? "-" : info.driver().c_str(),
+        profiles.c_str(), l.max_concurrent_bakes(), l.max_queued_jobs(),
+        static_cast<long long>(l.max_blob_bytes()), static_cast<long long>(l.max_chunk_bytes()),
+        static_cast<long long>(l.max_pixels()), info.running_jobs(), info.queued_jobs(),
+        info.accepting_jobs() ? "accepting jobs" : "shutting down");
+    return static_cast<int>(kExitOk);
+  });
+}
+
+}  // namespace probebake::cli

@@ -1,0 +1,40 @@
+// Which server the CLI talks to, and the channel to it: --server, then $PROBEBAKE_SERVER, then the
+// per-user unix socket, where `probebaked serve` is started if nothing answers (it exits again
+// after $PROBEBAKE_IDLE_EXIT_SECONDS, default 300, without work).
+#pragma once
+
+#include <grpcpp/grpcpp.h>
+
+#include <memory>
+#include <stdexcept>
+#include <string>
+
+namespace probebake::cli {
+
+// No server could be reached (exit code kExitUnavailable).
+class ConnectError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
+
+struct ServerTarget {
+  std::string address;  // a gRPC target: "host:port" or "unix:/path"
+  bool local = false;   // the per-user socket: auto-start allowed
+};
+
+// `flag` is the --server value ("" if not given). A path starting with '/' means a unix socket.
+ServerTarget ResolveServer(const std::string& flag);
+
+// The per-user socket $XDG_RUNTIME_DIR/probebake/probebaked.sock, else
+// /tmp/probebake-$UID/probebaked.sock (the same path probebaked serve uses by default). Creates
+// the folder with mode 0700 and refuses one that is another user's or open to others.
+std::string LocalSocketPath();
+
+// The probebaked binary: $PROBEBAKED, else next to this program, else on PATH. Throws ConnectError.
+std::string FindDaemonBinary();
+
+// A channel on which the server answered ServerInfo. For a local target, starts the daemon if
+// needed and waits up to 30 s for it. `verbose` prints what is done on stderr. Throws ConnectError.
+std::shared_ptr<grpc::Channel> Connect(const ServerTarget& target, bool verbose);
+
+}  // namespace probebake::cli

@@ -1,0 +1,106 @@
+#include "cli/events.h"
+
+#include <google/protobuf/util/json_util.h>
+#include <unistd.h>
+
+#include <cstdio>
+
+namespace probebake::cli {
+
+EventPrinter::Mode EventPrinter::ChooseMode(bool json, bool quiet) {
+  if (json) return Mode::kJson;
+  if (quiet) return Mode::kQuiet;
+  return ::isatty(2) ? Mode::kBar : Mode::kLines;
+}
+
+std::string ToJsonLine(const google::protobuf::Message& message) {
+  std::string out;
+  google::protobuf::util::JsonPrintOptions options;
+  options.preserve_proto_field_names = true;
+  options.always_print_primitive_fields = true;
+  (void)google::protobuf::util::MessageToJsonString(message, &out, options);
+  return out;
+}
+
+void EventPrinter::Print(const v1::BakeEvent& e) {
+  switch (mode_) {
+    case Mode::kQuiet:
+      return;
+    case Mode::kJson: {
+      const std::string line = ToJsonLine(e) + "\n";
+      std::fwrite(line.data(), 1, line.size(), stdout);
+      std::fflush(stdout);
+      return;
+    }
+    case Mode::kLines: {
+      if (e.has_queued()) {
+        std::fprintf(stderr, "probebake: %s queued at position %u\n", e.job_id().c_str(),
+                     e.queued().position());
+      } else if (e.has_started()) {
+        std::fprintf(stderr, "probebake: %s started (%u stages)\n", e.job_id().c_str(),
+                     e.started().stage_count());
+      } else if (e.has_progress() && static_cast<int>(e.progress().stage_index()) != last_stage_) {
+        last_stage_ = static_cast<int>(e.progress().stage_index());
+        std::fprintf(stderr, "probebake: stage %u/%u %s\n", e.progress().stage_index(),
+                     e.progress().stage_count(), e.progress().stage().c_str());
+      } else if (e.has_done()) {
+        std::fprintf(stderr, "probebake: %s done in %.2f s\n", e.job_id().c_str(),
+                     e.elapsed_seconds());
+      }
+      return;
+    }
+    case Mode::kBar: {
+      std::string text;
+      if (e.has_queued()) {
+        text = "queued, position " + std::to_string(e.queued().position());
+      } else if (e.has_started()) {
+        text = "started";
+      } else if (e.has_progress()) {
+        const auto& p = e.progress();
+        const double total =
+            p.stage_count() > 0 ? ((p.stage_index() - 1) + p.fraction()) / p.stage_count() : 0.0;
+        constexpr int kWidth = 30;
+        const int filled = static_cast<int>(total * kWidth + 0.5);
+        text = "[" + std::string(filled, '#') + std::string(kWidth - filled, '-') + "] ";
+        char pct[16];
+        std::snprintf(pct, sizeof pct, "%3d%%", static_cast<int>(total * 100 + 0.5));
+        text += pct;
+        text += " stage " + std::to_string(p.stage_index()) + "/" +
+                std::to_string(p.stage_count()) + " " + p.stage();
+      } else if (e.has_done()) {
+        char buf[64];
+        std::snprintf(buf, sizeof buf, "done in %.2f s", e.elapsed_seconds());
+        text = buf;
+      } else if (e.has_failed()) {
+        text = "failed";
+      }
+      std::fprintf(stderr, "\r\033[K%s %s", e.job_id().c_str(), text.c_str());
+      std::fflush(stderr);
+      bar_open_ = true;
+      if (e.has_done() || e.has_failed()) Close();
+      return;
+    }
+  }
+}
+
+void EventPrinter::Close() {
+  if (bar_open_) std::fputc('\n', stderr);
+  bar_open_ = false;
+}
+
+StreamResult ReadEvents(grpc::ClientReaderInterface<v1::BakeEvent>& reader, EventPrinter& printer) {
+  StreamResult r;
+  v1::BakeEvent event;
+  while (reader.Read(&event)) {
+    r.job_id = event.job_id();
+    r.last_seq = event.seq();
+    printer.Print(event);
+    if (event.has_done()) r.done = event.done();
+    if (event.has_failed()) r.failed = event.failed();
+  }
+  r.status = reader.Finish();
+  printer.Close();
+  return r;
+}
+
+}  // namespace probebake::cli

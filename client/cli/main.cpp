@@ -1,0 +1,83 @@
+// probebake: the thin client of probebaked (README, "probebake"). Subcommands bake, status,
+// cancel, fetch, info, validate; exit codes in cli/exit_codes.h.
+#include <CLI/CLI.hpp>
+
+#include "cli/commands.h"
+#include "cli/exit_codes.h"
+#include "cli/interrupt.h"
+
+int main(int argc, char** argv) {
+  using namespace probebake::cli;
+  // First, before gRPC starts threads: SIGINT / SIGTERM go to the watcher thread only.
+  InterruptWatcher interrupt;
+
+  CLI::App app{
+      "probebake: bake image-based lighting through probebaked.\n"
+      "Server: --server ADDR, else $PROBEBAKE_SERVER, else a per-user local daemon (started if\n"
+      "needed). Exit codes: 0 ok, 1 internal, 2 usage, 3 bad input, 4 unavailable, 5 cancelled or\n"
+      "deadline, 6 resource exhausted (queue full, limits), 7 local I/O."};
+  app.require_subcommand(1);
+
+  CommonOptions common;
+  const auto add_common = [&common](CLI::App* cmd, bool json = true) {
+    cmd->add_option("--server", common.server, "HOST:PORT or unix:PATH of probebaked");
+    if (json) cmd->add_flag("--json", common.json, "JSON lines on stdout");
+  };
+
+  BakeOptions bake;
+  CLI::App* bake_cmd = app.add_subcommand("bake", "Bake a probe through the server");
+  bake_cmd->add_option("probe", bake.probe, "Probe file (EXR/HDR), or a folder of six faces")
+      ->required();
+  bake_cmd->add_option("--spec", bake.spec, "Job spec (JSON)")->required();
+  bake_cmd->add_option("--out", bake.out, "Output folder (written atomically)")->required();
+  bake_cmd->add_option("--timeout", bake.timeout_seconds,
+                       "Deadline of the job in seconds (0 = none)");
+  bake_cmd->add_flag("--quiet", common.quiet, "No progress on stderr");
+  add_common(bake_cmd);
+
+  std::string job_id;
+  CLI::App* status_cmd = app.add_subcommand("status", "A job's state, or the server's load");
+  status_cmd->add_option("job", job_id, "Job id (job-...)");
+  add_common(status_cmd);
+
+  CLI::App* cancel_cmd = app.add_subcommand("cancel", "Cancel a job");
+  cancel_cmd->add_option("job", job_id, "Job id (job-...)")->required();
+  add_common(cancel_cmd);
+
+  std::string fetch_out;
+  CLI::App* fetch_cmd = app.add_subcommand("fetch", "Wait for a job and write its outputs");
+  fetch_cmd->add_option("job", job_id, "Job id (job-...)")->required();
+  fetch_cmd->add_option("--out", fetch_out, "Output folder (written atomically)")->required();
+  fetch_cmd->add_flag("--quiet", common.quiet, "No progress on stderr");
+  add_common(fetch_cmd);
+
+  CLI::App* info_cmd =
+      app.add_subcommand("info", "Server version, digests, device, limits, profiles");
+  add_common(info_cmd);
+
+  std::string validate_probe, validate_spec;
+  CLI::App* validate_cmd =
+      app.add_subcommand("validate", "Check a spec (and a probe) locally, without baking");
+  validate_cmd->add_option("probe", validate_probe, "Probe file or folder of six faces (optional)");
+  validate_cmd->add_option("--spec", validate_spec, "Job spec (JSON)")->required();
+  validate_cmd->add_flag("--json", common.json, "A JSON report on stdout");
+
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int rc = app.exit(e);
+    return rc == 0 ? 0 : kExitUsage;
+  }
+  try {
+    if (*bake_cmd) return RunBake(common, bake, interrupt);
+    if (*status_cmd) return RunStatus(common, job_id);
+    if (*cancel_cmd) return RunCancel(common, job_id);
+    if (*fetch_cmd) return RunFetch(common, job_id, fetch_out, interrupt);
+    if (*info_cmd) return RunInfo(common);
+    if (*validate_cmd) return RunValidate(common, validate_probe, validate_spec);
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "probebake: internal error: %s\n", e.what());
+    return kExitInternal;
+  }
+  return kExitUsage;
+}

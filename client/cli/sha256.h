@@ -1,0 +1,24 @@
+// SHA-256 of files and buffers for content addressing (OpenSSL), in lowercase hex.
+#pragma once
+
+#include <string>
+#include <string_view>
+
+namespace probebake::cli {
+
+class Sha256 {
+ public:
+  Sha256();
+  ~Sha256();
+  Sha256(const Sha256&) = delete;
+  Sha256& operator=(const Sha256&) = delete;
+  void Update(std::string_view bytes);
+  std::string FinishHex();
+
+ private:
+  void* ctx_;
+};
+
+std::string Sha256Hex(std::string_view bytes);
+
+}  // namespace probebake::cli

@@ -1,0 +1,20 @@
+// Event counts of the result cache, shared by its tiers and read by the daemon's metrics
+// (service/metrics.h exports them) and by `probebaked cache stats`. Lock-free counters.
+#pragma once
+
+#include <atomic>
+#include <cstdint>
+
+namespace probebake::cache {
+
+struct CacheCounters {
+  std::atomic<std::uint64_t> hits{0};              // results served from the cache
+  std::atomic<std::uint64_t> misses{0};            // lookups that found no usable result
+  std::atomic<std::uint64_t> evictions{0};         // blobs evicted to stay under the byte cap
+  std::atomic<std::uint64_t> corrupt{0};           // entries that failed verification (deleted)
+  std::atomic<std::uint64_t> nondeterministic{0};  // a second put of a key with other outputs
+  std::atomic<std::uint64_t> store_errors{0};      // results that could not be stored
+  std::atomic<std::uint64_t> shared_errors{0};     // shared-tier (Redis) failures
+};
+
+}  // namespace probebake::cache

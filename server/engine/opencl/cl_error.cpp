@@ -1,0 +1,100 @@
+#include "engine/opencl/cl_error.h"
+
+#include <utility>
+
+namespace probebake::engine::opencl {
+
+std::string_view ClCodeName(cl_int code) {
+  switch (code) {
+#define PB_CL_CODE(name) \
+  case name:             \
+    return #name;
+    PB_CL_CODE(CL_SUCCESS)
+    PB_CL_CODE(CL_DEVICE_NOT_FOUND)
+    PB_CL_CODE(CL_DEVICE_NOT_AVAILABLE)
+    PB_CL_CODE(CL_COMPILER_NOT_AVAILABLE)
+    PB_CL_CODE(CL_MEM_OBJECT_ALLOCATION_FAILURE)
+    PB_CL_CODE(CL_OUT_OF_RESOURCES)
+    PB_CL_CODE(CL_OUT_OF_HOST_MEMORY)
+    PB_CL_CODE(CL_PROFILING_INFO_NOT_AVAILABLE)
+    PB_CL_CODE(CL_MEM_COPY_OVERLAP)
+    PB_CL_CODE(CL_IMAGE_FORMAT_MISMATCH)
+    PB_CL_CODE(CL_IMAGE_FORMAT_NOT_SUPPORTED)
+    PB_CL_CODE(CL_BUILD_PROGRAM_FAILURE)
+    PB_CL_CODE(CL_MAP_FAILURE)
+    PB_CL_CODE(CL_MISALIGNED_SUB_BUFFER_OFFSET)
+    PB_CL_CODE(CL_EXEC_STATUS_ERROR_FOR_EVENTS_IN_WAIT_LIST)
+    PB_CL_CODE(CL_COMPILE_PROGRAM_FAILURE)
+    PB_CL_CODE(CL_LINKER_NOT_AVAILABLE)
+    PB_CL_CODE(CL_LINK_PROGRAM_FAILURE)
+    PB_CL_CODE(CL_DEVICE_PARTITION_FAILED)
+    PB_CL_CODE(CL_KERNEL_ARG_INFO_NOT_AVAILABLE)
+    PB_CL_CODE(CL_INVALID_VALUE)
+    PB_CL_CODE(CL_INVALID_DEVICE_TYPE)
+    PB_CL_CODE(CL_INVALID_PLATFORM)
+    PB_CL_CODE(CL_INVALID_DEVICE)
+    PB_CL_CODE(CL_INVALID_CONTEXT)
+    PB_CL_CODE(CL_INVALID_QUEUE_PROPERTIES)
+    PB_CL_CODE(CL_INVALID_COMMAND_QUEUE)
+    PB_CL_CODE(CL_INVALID_HOST_PTR)
+    PB_CL_CODE(CL_INVALID_MEM_OBJECT)
+    PB_CL_CODE(CL_INVALID_IMAGE_FORMAT_DESCRIPTOR)
+    PB_CL_CODE(CL_INVALID_IMAGE_SIZE)
+    PB_CL_CODE(CL_INVALID_SAMPLER)
+    PB_CL_CODE(CL_INVALID_BINARY)
+    PB_CL_CODE(CL_INVALID_BUILD_OPTIONS)
+    PB_CL_CODE(CL_INVALID_PROGRAM)
+    PB_CL_CODE(CL_INVALID_PROGRAM_EXECUTABLE)
+    PB_CL_CODE(CL_INVALID_KERNEL_NAME)
+    PB_CL_CODE(CL_INVALID_KERNEL_DEFINITION)
+    PB_CL_CODE(CL_INVALID_KERNEL)
+    PB_CL_CODE(CL_INVALID_ARG_INDEX)
+    PB_CL_CODE(CL_INVALID_ARG_VALUE)
+    PB_CL_CODE(CL_INVALID_ARG_SIZE)
+    PB_CL_CODE(CL_INVALID_KERNEL_ARGS)
+    PB_CL_CODE(CL_INVALID_WORK_DIMENSION)
+    PB_CL_CODE(CL_INVALID_WORK_GROUP_SIZE)
+    PB_CL_CODE(CL_INVALID_WORK_ITEM_SIZE)
+    PB_CL_CODE(CL_INVALID_GLOBAL_OFFSET)
+    PB_CL_CODE(CL_INVALID_EVENT_WAIT_LIST)
+    PB_CL_CODE(CL_INVALID_EVENT)
+    PB_CL_CODE(CL_INVALID_OPERATION)
+    PB_CL_CODE(CL_INVALID_GL_OBJECT)
+    PB_CL_CODE(CL_INVALID_BUFFER_SIZE)
+    PB_CL_CODE(CL_INVALID_MIP_LEVEL)
+    PB_CL_CODE(CL_INVALID_GLOBAL_WORK_SIZE)
+    PB_CL_CODE(CL_INVALID_PROPERTY)
+    PB_CL_CODE(CL_INVALID_IMAGE_DESCRIPTOR)
+    PB_CL_CODE(CL_INVALID_COMPILER_OPTIONS)
+    PB_CL_CODE(CL_INVALID_LINKER_OPTIONS)
+    PB_CL_CODE(CL_INVALID_DEVICE_PARTITION_COUNT)
+#undef PB_CL_CODE
+    case -1001:
+      return "CL_PLATFORM_NOT_FOUND_KHR";
+    default:
+      return "CL_UNKNOWN_ERROR";
+  }
+}
+
+namespace {
+
+std::string Message(cl_int code, const std::string& call, const ClErrorContext& c) {
+  std::string m = "OpenCL " + call + " failed: " + std::string(ClCodeName(code)) + " (" +
+                  std::to_string(code) + ")";
+  if (!c.kernel.empty()) m += "; kernel " + c.kernel;
+  if (!c.build_options.empty() || code == CL_BUILD_PROGRAM_FAILURE) {
+    m += "; build options \"" + c.build_options + "\"";
+  }
+  if (!c.build_log.empty()) m += "\nbuild log:\n" + c.build_log;
+  return m;
+}
+
+}  // namespace
+
+ClError::ClError(cl_int code, std::string call, ClErrorContext context)
+    : EngineError(ErrorCode::kDevice, Message(code, call, context)),
+      cl_code_(code),
+      call_(std::move(call)),
+      context_(std::move(context)) {}
+
+}  // namespace probebake::engine::opencl

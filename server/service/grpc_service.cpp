@@ -1,0 +1,488 @@
+#include "service/grpc_service.h"
+
+#include <algorithm>
+#include <chrono>
+#include <limits>
+#include <mutex>
+#include <optional>
+
+#include "engine/digest.h"
+#include "engine/errors.h"
+#include "service/spec_convert.h"
+#include "service/status.h"
+
+namespace probebake::service {
+
+namespace {
+
+using grpc::Status;
+using grpc::StatusCode;
+
+// A streaming call refused before it started: finishes at once with `status`.
+template <typename T>
+class RefusedWriter final : public grpc::ServerWriteReactor<T> {
+ public:
+  explicit RefusedWriter(const Status& status) { this->Finish(status); }
+  void OnDone() override { delete this; }
+};
+
+// Receives one blob, hashing as it arrives; commits it only if size and SHA-256 match.
+class UploadReactor final : public grpc::ServerReadReactor<v1::UploadBlobRequest> {
+ public:
+  UploadReactor(v1::UploadBlobResponse* response, cache::BlobStore& store, ServiceMetrics& metrics,
+                ActivityClock& activity, std::int64_t max_blob_bytes)
+      : response_(response),
+        store_(store),
+        metrics_(metrics),
+        activity_(activity),
+        max_blob_bytes_(max_blob_bytes) {
+    StartRead(&request_);
+  }
+
+  void OnReadDone(bool ok) override {
+    activity_.Touch();
+    if (!ok) {
+      Finish(Commit());
+      return;
+    }
+    const Status s = Accept();
+    if (!s.ok() || done_) {
+      Finish(s);
+      return;
+    }
+    StartRead(&request_);
+  }
+
+  void OnDone() override { delete this; }
+
+ private:
+  Status Accept() {
+    if (!started_) {
+      if (!request_.has_digest()) {
+        return Status(StatusCode::INVALID_ARGUMENT,
+                      "UploadBlob: the first message must carry the digest");
+      }
+      if (Status s = CheckDigest(request_.digest(), "digest", max_blob_bytes_); !s.ok()) return s;
+      digest_ = FromProto(request_.digest());
+      started_ = true;
+      if (store_.Get(digest_)) {
+        *response_->mutable_digest() = request_.digest();
+        response_->set_already_present(true);
+        done_ = true;
+        return Status::OK;
+      }
+      // Reserve at most 64 MiB up front: the declared size is not trusted until bytes arrive.
+      bytes_.reserve(
+          static_cast<std::size_t>(std::min<std::int64_t>(digest_.size_bytes, 64 << 20)));
+    } else if (request_.has_digest() && FromProto(request_.digest()) != digest_) {
+      return Status(StatusCode::INVALID_ARGUMENT,
+                    "UploadBlob: chunk at offset " + std::to_string(request_.offset()) +
+                        " names another digest than the first message");
+    }
+    const std::string& data = request_.data();
+    if (static_cast<std::int64_t>(data.size()) > kMaxChunkBytes) {
+      return Status(StatusCode::INVALID_ARGUMENT,
+                    "UploadBlob: chunk at offset " + std::to_string(request_.offset()) + " has " +
+                        std::to_string(data.size()) + " bytes, more than the " +
+                        std::to_string(kMaxChunkBytes) + " allowed");
+    }
+    if (request_.offset() != static_cast<std::int64_t>(bytes_.size())) {
+      return Status(StatusCode::INVALID_ARGUMENT,
+                    "UploadBlob: chunk at offset " + std::to_string(request_.offset()) +
+                        ", expected offset " + std::to_string(bytes_.size()));
+    }
+    if (static_cast<std::int64_t>(bytes_.size() + data.size()) > digest_.size_bytes) {
+      return Status(StatusCode::INVALID_ARGUMENT,
+                    "UploadBlob: " + digest_.ToString() + ": more bytes than digest.size_bytes (" +
+                        std::to_string(bytes_.size() + data.size()) + ")");
+    }
+    hash_.Update(data);
+    bytes_ += data;
+    metrics_.BytesReceived(static_cast<std::int64_t>(data.size()));
+    return Status::OK;
+  }
+
+  Status Commit() {
+    if (!started_) {
+      return Status(StatusCode::INVALID_ARGUMENT, "UploadBlob: empty stream (no digest was sent)");
+    }
+    if (static_cast<std::int64_t>(bytes_.size()) != digest_.size_bytes) {
+      return Status(StatusCode::INVALID_ARGUMENT,
+                    "UploadBlob: " + digest_.ToString() + ": received " +
+                        std::to_string(bytes_.size()) + " bytes, digest.size_bytes is " +
+                        std::to_string(digest_.size_bytes) + "; nothing was stored");
+    }
+    const std::string actual = hash_.FinishHex();
+    if (actual != digest_.hash) {
+      return Status(StatusCode::INVALID_ARGUMENT,
+                    "UploadBlob: " + digest_.ToString() +
+                        ": the bytes received hash to sha256:" + actual + "; nothing was stored");
+    }
+    try {
+      store_.Put(digest_, std::make_shared<const std::string>(std::move(bytes_)));
+    } catch (const engine::EngineError& e) {
+      return ToGrpcStatus(e);
+    }
+    response_->mutable_digest()->set_hash(digest_.hash);
+    response_->mutable_digest()->set_size_bytes(digest_.size_bytes);
+    return Status::OK;
+  }
+
+  v1::UploadBlobResponse* response_;
+  cache::BlobStore& store_;
+  ServiceMetrics& metrics_;
+  ActivityClock& activity_;
+  const std::int64_t max_blob_bytes_;
+  v1::UploadBlobRequest request_;
+  bool started_ = false;
+  bool done_ = false;
+  cache::BlobDigest digest_;
+  std::string bytes_;
+  engine::Sha256 hash_;
+};
+
+// Sends one blob in chunks of at most kMaxChunkBytes, one write in flight.
+class BlobReactor final : public grpc::ServerWriteReactor<v1::BlobChunk> {
+ public:
+  BlobReactor(cache::BlobBytes bytes, ServiceMetrics& metrics)
+      : bytes_(std::move(bytes)), metrics_(metrics) {
+    WriteNext();
+  }
+
+  void OnWriteDone(bool ok) override {
+    if (!ok) {
+      Finish(Status(StatusCode::CANCELLED, "GetBlob: the stream was closed"));
+      return;
+    }
+    if (offset_ >= bytes_->size()) {
+      Finish(Status::OK);
+      return;
+    }
+    WriteNext();
+  }
+
+  void OnDone() override { delete this; }
+
+ private:
+  void WriteNext() {
+    const std::size_t n = std::min<std::size_t>(kMaxChunkBytes, bytes_->size() - offset_);
+    chunk_.set_offset(static_cast<std::int64_t>(offset_));
+    chunk_.set_data(bytes_->data() + offset_, n);
+    offset_ += n;
+    metrics_.BytesSent(static_cast<std::int64_t>(n));
+    StartWrite(&chunk_);
+  }
+
+  cache::BlobBytes bytes_;
+  ServiceMetrics& metrics_;
+  std::size_t offset_ = 0;
+  v1::BlobChunk chunk_;
+};
+
+// Streams a job's events after `after_seq` until its Done or Failed event, then finishes with the
+// job's status. The job wakes the reactor after each event; the reactor pulls the events it has
+// not sent (superseded progress is skipped for a slow reader).
+class EventReactor final : public grpc::ServerWriteReactor<v1::BakeEvent> {
+ public:
+  EventReactor(std::shared_ptr<Job> job, std::uint32_t after_seq)
+      : job_(std::move(job)), last_seq_(after_seq) {
+    subscription_ = job_->Subscribe([this] { Wake(); });
+    Wake();
+  }
+
+  void OnWriteDone(bool ok) override {
+    std::lock_guard lock(mutex_);
+    writing_ = false;
+    if (!ok || cancelled_) {
+      FinishLocked(Status(StatusCode::CANCELLED, "the event stream was closed"));
+      return;
+    }
+    if (IsTerminal(current_)) {
+      FinishLocked(job_->final_status());
+      return;
+    }
+    PumpLocked();
+  }
+
+  void OnCancel() override {
+    std::lock_guard lock(mutex_);
+    cancelled_ = true;
+    if (!writing_) FinishLocked(Status(StatusCode::CANCELLED, "the event stream was closed"));
+  }
+
+  void OnDone() override {
+    job_->Unsubscribe(subscription_);
+    // Whoever called Finish() may still hold the mutex; take it once so nobody touches `this`.
+    { std::lock_guard lock(mutex_); }
+    delete this;
+  }
+
+ private:
+  void Wake() {
+    std::lock_guard lock(mutex_);
+    if (!writing_) PumpLocked();
+  }
+
+  void PumpLocked() {
+    if (finished_ || cancelled_) return;
+    std::vector<v1::BakeEvent> events = job_->EventsAfter(last_seq_);
+    if (events.empty()) return;
+    current_ = std::move(events.front());
+    last_seq_ = current_.seq();
+    writing_ = true;
+    StartWrite(&current_);
+  }
+
+  void FinishLocked(const Status& status) {
+    if (finished_) return;
+    finished_ = true;
+    Finish(status);
+  }
+
+  std::shared_ptr<Job> job_;
+  std::uint64_t subscription_ = 0;
+  std::mutex mutex_;
+  std::uint32_t last_seq_;
+  v1::BakeEvent current_;
+  bool writing_ = false;
+  bool cancelled_ = false;
+  bool finished_ = false;
+};
+
+std::optional<Clock::time_point> SteadyDeadline(const grpc::CallbackServerContext& context) {
+  const auto deadline = context.deadline();
+  const auto now = std::chrono::system_clock::now();
+  // gRPC reports "no deadline" as a time far in the future.
+  if (deadline == std::chrono::system_clock::time_point::max() ||
+      deadline - now > std::chrono::hours(24 * 365)) {
+    return std::nullopt;
+  }
+  return Clock::now() + std::chrono::duration_cast<Clock::duration>(deadline - now);
+}
+
+}  // namespace
+
+cache::BlobDigest FromProto(const v1::Digest& digest) {
+  return cache::BlobDigest{digest.hash(), digest.size_bytes()};
+}
+
+grpc::Status CheckDigest(const v1::Digest& digest, const std::string& field,
+                         std::int64_t max_blob_bytes) {
+  if (!cache::IsValidHash(digest.hash())) {
+    return Status(StatusCode::INVALID_ARGUMENT,
+                  field + ".hash: \"" + digest.hash().substr(0, 80) +
+                      "\" is not a SHA-256 in lowercase hex (64 characters)");
+  }
+  if (digest.size_bytes() < 0) {
+    return Status(StatusCode::INVALID_ARGUMENT,
+                  field + ".size_bytes: " + std::to_string(digest.size_bytes()) + " is negative");
+  }
+  if (digest.size_bytes() > max_blob_bytes) {
+    return Status(StatusCode::RESOURCE_EXHAUSTED,
+                  field + ".size_bytes: " + std::to_string(digest.size_bytes()) +
+                      " is over the server's max_blob_bytes " + std::to_string(max_blob_bytes));
+  }
+  return Status::OK;
+}
+
+ProbeBakeService::ProbeBakeService(ServiceInfo info, cache::BlobStore& store, Scheduler& scheduler,
+                                   ServiceMetrics& metrics, Logger& logger, ActivityClock& activity)
+    : info_(std::move(info)),
+      store_(store),
+      scheduler_(scheduler),
+      metrics_(metrics),
+      logger_(logger),
+      activity_(activity) {}
+
+grpc::ServerUnaryReactor* ProbeBakeService::FindMissingBlobs(
+    grpc::CallbackServerContext* context, const v1::FindMissingBlobsRequest* request,
+    v1::FindMissingBlobsResponse* response) {
+  activity_.Touch();
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  if (request->digests_size() > kMaxFindMissing) {
+    reactor->Finish(Status(StatusCode::INVALID_ARGUMENT,
+                           "digests: " + std::to_string(request->digests_size()) +
+                               " digests, at most " + std::to_string(kMaxFindMissing)));
+    return reactor;
+  }
+  std::vector<cache::BlobDigest> digests;
+  for (int i = 0; i < request->digests_size(); ++i) {
+    const Status s = CheckDigest(request->digests(i), "digests[" + std::to_string(i) + "]",
+                                 std::numeric_limits<std::int64_t>::max());
+    if (!s.ok()) {
+      reactor->Finish(s);
+      return reactor;
+    }
+    digests.push_back(FromProto(request->digests(i)));
+  }
+  for (const cache::BlobDigest& d : store_.FindMissing(digests)) {
+    v1::Digest* m = response->add_missing_digests();
+    m->set_hash(d.hash);
+    m->set_size_bytes(d.size_bytes);
+  }
+  reactor->Finish(Status::OK);
+  return reactor;
+}
+
+grpc::ServerReadReactor<v1::UploadBlobRequest>* ProbeBakeService::UploadBlob(
+    grpc::CallbackServerContext*, v1::UploadBlobResponse* response) {
+  activity_.Touch();
+  return new UploadReactor(response, store_, metrics_, activity_, info_.max_blob_bytes);
+}
+
+grpc::ServerWriteReactor<v1::BlobChunk>* ProbeBakeService::GetBlob(
+    grpc::CallbackServerContext*, const v1::GetBlobRequest* request) {
+  activity_.Touch();
+  if (Status s = CheckDigest(request->digest(), "digest", std::numeric_limits<std::int64_t>::max());
+      !s.ok()) {
+    return new RefusedWriter<v1::BlobChunk>(s);
+  }
+  const cache::BlobDigest digest = FromProto(request->digest());
+  cache::BlobBytes bytes = store_.Get(digest);
+  if (!bytes) {
+    return new RefusedWriter<v1::BlobChunk>(
+        Status(StatusCode::NOT_FOUND, "GetBlob: " + digest.ToString() + " is not on the server"));
+  }
+  return new BlobReactor(std::move(bytes), metrics_);
+}
+
+grpc::Status ProbeBakeService::PrepareJob(const v1::BakeRequest& request, JobInput* input) {
+  const bool one = request.has_probe();
+  const int faces = request.faces_size();
+  if (one == (faces > 0)) {
+    return Status(StatusCode::INVALID_ARGUMENT,
+                  "probe, faces: give exactly one of them (one probe file, or six face files)");
+  }
+  if (!one && faces != 6) {
+    return Status(StatusCode::INVALID_ARGUMENT,
+                  "faces: " + std::to_string(faces) + " digests; a cube of face files needs 6");
+  }
+  if (request.probe_name().size() > 256) {
+    return Status(StatusCode::INVALID_ARGUMENT, "probe_name: longer than 256 bytes");
+  }
+  std::vector<std::pair<std::string, const v1::Digest*>> digests;
+  if (one) digests.emplace_back("probe", &request.probe());
+  for (int f = 0; f < faces; ++f) {
+    digests.emplace_back("faces[" + std::to_string(f) + "]", &request.faces(f));
+  }
+  for (const auto& [field, d] : digests) {
+    if (Status s = CheckDigest(*d, field, info_.max_blob_bytes); !s.ok()) return s;
+  }
+  try {
+    input->job = ToEngineJob(request.spec());
+  } catch (const engine::EngineError& e) {
+    return ToGrpcStatus(e);
+  }
+  if (!one && input->job.input.layout != engine::Layout::kAuto &&
+      input->job.input.layout != engine::Layout::kFaces) {
+    return Status(StatusCode::INVALID_ARGUMENT,
+                  "input.layout: \"" + std::string(engine::LayoutName(input->job.input.layout)) +
+                      "\" needs one probe file, but the request gives six faces");
+  }
+  if (one && input->job.input.layout == engine::Layout::kFaces) {
+    return Status(StatusCode::INVALID_ARGUMENT,
+                  "input.layout: \"faces\" needs six face files, but the request gives one probe");
+  }
+  for (const auto& [field, d] : digests) {
+    cache::BlobBytes bytes = store_.Get(FromProto(*d));
+    if (!bytes) {
+      return Status(StatusCode::FAILED_PRECONDITION,
+                    field + ": " + FromProto(*d).ToString() +
+                        " is not on the server; upload it first (FindMissingBlobs, UploadBlob)");
+    }
+    input->files.push_back(std::move(bytes));
+  }
+  input->probe_name = request.probe_name().empty() ? FromProto(*digests[0].second).ToString()
+                                                   : request.probe_name();
+  return Status::OK;
+}
+
+grpc::ServerWriteReactor<v1::BakeEvent>* ProbeBakeService::Bake(
+    grpc::CallbackServerContext* context, const v1::BakeRequest* request) {
+  activity_.Touch();
+  JobInput input;
+  Status status = PrepareJob(*request, &input);
+  if (!status.ok()) {
+    metrics_.JobFinished(OutcomeLabel(status));
+    logger_.Info("bake request refused",
+                 {{"status", std::string(StatusCodeName(status.error_code()))},
+                  {"message", status.error_message()}});
+    return new RefusedWriter<v1::BakeEvent>(status);
+  }
+  std::shared_ptr<Job> job = scheduler_.Submit(std::move(input), SteadyDeadline(*context), &status);
+  if (!job) return new RefusedWriter<v1::BakeEvent>(status);
+  return new EventReactor(std::move(job), 0);
+}
+
+grpc::ServerWriteReactor<v1::BakeEvent>* ProbeBakeService::WatchJob(
+    grpc::CallbackServerContext*, const v1::WatchJobRequest* request) {
+  activity_.Touch();
+  std::shared_ptr<Job> job = scheduler_.Find(request->job_id());
+  if (!job) {
+    return new RefusedWriter<v1::BakeEvent>(Status(
+        StatusCode::NOT_FOUND, "job_id: no job \"" + request->job_id().substr(0, 64) + "\""));
+  }
+  return new EventReactor(std::move(job), request->after_seq());
+}
+
+grpc::ServerUnaryReactor* ProbeBakeService::CancelJob(grpc::CallbackServerContext* context,
+                                                      const v1::CancelJobRequest* request,
+                                                      v1::CancelJobResponse* response) {
+  activity_.Touch();
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  std::shared_ptr<Job> job = scheduler_.Cancel(request->job_id());
+  if (!job) {
+    reactor->Finish(Status(StatusCode::NOT_FOUND,
+                           "job_id: no job \"" + request->job_id().substr(0, 64) + "\""));
+    return reactor;
+  }
+  logger_.Info("job cancel requested", {{"job", job->id()}});
+  response->set_state(job->state());
+  reactor->Finish(Status::OK);
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* ProbeBakeService::GetJob(grpc::CallbackServerContext* context,
+                                                   const v1::GetJobRequest* request,
+                                                   v1::JobStatus* response) {
+  activity_.Touch();
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  std::shared_ptr<Job> job = scheduler_.Find(request->job_id());
+  if (!job) {
+    reactor->Finish(Status(StatusCode::NOT_FOUND,
+                           "job_id: no job \"" + request->job_id().substr(0, 64) + "\""));
+    return reactor;
+  }
+  response->set_job_id(job->id());
+  *response->mutable_last_event() = job->LastEvent();
+  response->set_state(job->state());
+  reactor->Finish(Status::OK);
+  return reactor;
+}
+
+grpc::ServerUnaryReactor* ProbeBakeService::ServerInfo(grpc::CallbackServerContext* context,
+                                                       const v1::ServerInfoRequest*,
+                                                       v1::ServerInfoResponse* response) {
+  activity_.Touch();
+  response->set_version(info_.version);
+  response->set_engine_version(info_.engine_version);
+  response->set_kernel_digest(info_.kernel_digest);
+  response->set_device(info_.device);
+  response->set_driver(info_.driver);
+  v1::Limits* limits = response->mutable_limits();
+  limits->set_max_blob_bytes(info_.max_blob_bytes);
+  limits->set_max_chunk_bytes(kMaxChunkBytes);
+  limits->set_max_pixels(info_.limits.max_pixels);
+  limits->set_max_concurrent_bakes(scheduler_.max_concurrent());
+  limits->set_max_queued_jobs(scheduler_.max_queued());
+  limits->set_max_job_seconds(scheduler_.max_job_seconds());
+  for (const std::string& p : info_.profiles) response->add_profiles(p);
+  response->set_queued_jobs(static_cast<std::uint32_t>(scheduler_.queued()));
+  response->set_running_jobs(static_cast<std::uint32_t>(scheduler_.running()));
+  response->set_accepting_jobs(scheduler_.accepting());
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  reactor->Finish(Status::OK);
+  return reactor;
+}
+
+}  // namespace probebake::service

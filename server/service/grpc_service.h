@@ -1,0 +1,79 @@
+// The gRPC adapter of probebake.v1.ProbeBake (callback API): requests are checked and converted at
+// this edge, jobs go to the Scheduler, blobs to the BlobStore. Streaming RPCs are reactors that
+// keep one write in flight and are woken by the job they watch.
+#pragma once
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "cache/blob_store.h"
+#include "engine/image.h"
+#include "probebake/v1/service.grpc.pb.h"
+#include "service/activity.h"
+#include "service/logger.h"
+#include "service/metrics.h"
+#include "service/scheduler.h"
+
+namespace probebake::service {
+
+// Largest chunk of UploadBlob and GetBlob: 1 MiB, well under gRPC's default 4 MiB message limit
+// with framing.
+inline constexpr std::int64_t kMaxChunkBytes = std::int64_t{1} << 20;
+// Most digests one FindMissingBlobs may ask about.
+inline constexpr int kMaxFindMissing = 1000;
+
+struct ServiceInfo {
+  std::string version;
+  std::string engine_version;
+  std::string kernel_digest;
+  std::string device;
+  std::string driver;
+  std::vector<std::string> profiles;
+  std::int64_t max_blob_bytes = std::int64_t{1} << 30;
+  engine::LoadLimits limits;  // applied to every probe
+};
+
+class ProbeBakeService final : public v1::ProbeBake::CallbackService {
+ public:
+  ProbeBakeService(ServiceInfo info, cache::BlobStore& store, Scheduler& scheduler,
+                   ServiceMetrics& metrics, Logger& logger, ActivityClock& activity);
+
+  grpc::ServerUnaryReactor* FindMissingBlobs(grpc::CallbackServerContext* context,
+                                             const v1::FindMissingBlobsRequest* request,
+                                             v1::FindMissingBlobsResponse* response) override;
+  grpc::ServerReadReactor<v1::UploadBlobRequest>* UploadBlob(
+      grpc::CallbackServerContext* context, v1::UploadBlobResponse* response) override;
+  grpc::ServerWriteReactor<v1::BlobChunk>* GetBlob(grpc::CallbackServerContext* context,
+                                                   const v1::GetBlobRequest* request) override;
+  grpc::ServerWriteReactor<v1::BakeEvent>* Bake(grpc::CallbackServerContext* context,
+                                                const v1::BakeRequest* request) override;
+  grpc::ServerWriteReactor<v1::BakeEvent>* WatchJob(grpc::CallbackServerContext* context,
+                                                    const v1::WatchJobRequest* request) override;
+  grpc::ServerUnaryReactor* CancelJob(grpc::CallbackServerContext* context,
+                                      const v1::CancelJobRequest* request,
+                                      v1::CancelJobResponse* response) override;
+  grpc::ServerUnaryReactor* GetJob(grpc::CallbackServerContext* context,
+                                   const v1::GetJobRequest* request,
+                                   v1::JobStatus* response) override;
+  grpc::ServerUnaryReactor* ServerInfo(grpc::CallbackServerContext* context,
+                                       const v1::ServerInfoRequest* request,
+                                       v1::ServerInfoResponse* response) override;
+
+ private:
+  grpc::Status PrepareJob(const v1::BakeRequest& request, JobInput* input);
+
+  const ServiceInfo info_;
+  cache::BlobStore& store_;
+  Scheduler& scheduler_;
+  ServiceMetrics& metrics_;
+  Logger& logger_;
+  ActivityClock& activity_;
+};
+
+// Checks a digest from a request; `field` names it in the message (INVALID_ARGUMENT).
+grpc::Status CheckDigest(const v1::Digest& digest, const std::string& field,
+                         std::int64_t max_blob_bytes);
+cache::BlobDigest FromProto(const v1::Digest& digest);
+
+}  // namespace probebake::service

@@ -1,0 +1,377 @@
+// The probebake CLI against a real daemon: outputs and manifest, equality with the in-process
+// bake, exit codes, interruption and deadlines, fetch / status / cancel / info / validate, the
+// auto-started per-user daemon, and probebaked serve's configuration.
+#include <fcntl.h>
+#include <gtest/gtest.h>
+#include <signal.h>
+#include <sys/file.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <filesystem>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "cli/exit_codes.h"
+#include "engine/image.h"
+#include "harness.h"
+#include "service/exit_codes.h"
+
+namespace probebake::it {
+namespace {
+
+namespace fs = std::filesystem;
+using namespace std::chrono_literals;
+using nlohmann::json;
+
+// The CLI's exit codes are the daemon's table (README, "Exit codes").
+constexpr bool SameCode(cli::ExitCode a, service::ExitCode b) {
+  return static_cast<int>(a) == static_cast<int>(b);
+}
+static_assert(SameCode(cli::kExitOk, service::kExitOk) &&
+              SameCode(cli::kExitInternal, service::kExitInternal) &&
+              SameCode(cli::kExitUsage, service::kExitUsage) &&
+              SameCode(cli::kExitBadInput, service::kExitBadInput) &&
+              SameCode(cli::kExitUnavailable, service::kExitUnavailable) &&
+              SameCode(cli::kExitCancelled, service::kExitCancelled) &&
+              SameCode(cli::kExitExhausted, service::kExitExhausted) &&
+              SameCode(cli::kExitIo, service::kExitIo));
+
+std::vector<json> JsonLines(const std::string& text) {
+  std::vector<json> out;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line))
+    if (!line.empty()) out.push_back(json::parse(line));
+  return out;
+}
+
+// Removes what legitimately differs between two bakes of the same job: the timings.
+json WithoutTimings(json m) {
+  m.erase("timings_ms");
+  return m;
+}
+
+// No temporary or old folders of an atomic publish next to the output folder.
+void ExpectNoLeftovers(const std::string& parent) {
+  for (const std::string& name : ListDir(parent)) {
+    EXPECT_EQ(name.find(".tmp-"), std::string::npos) << name;
+    EXPECT_EQ(name.find(".old-"), std::string::npos) << name;
+  }
+}
+
+class CliTest : public ::testing::Test {
+ protected:
+  void SetUp() override {
+    WriteLatLongProbe(work_ / "probe.exr", 64, 32);
+    WriteFile(work_ / "small.json", kSmallSpec);
+    WriteFile(work_ / "slow.json", kSlowSpec);
+  }
+  ProcessResult Cli(std::vector<std::string> args, const EnvChanges& env = {}) {
+    args.insert(args.begin(), PROBEBAKE_BIN);
+    return RunProcess(args, env);
+  }
+  TempDir work_;
+};
+
+TEST_F(CliTest, BakeWritesTheFilesTheManifestNames) {
+  Daemon d({"127.0.0.1:0"});
+  const ProcessResult r = Cli({"bake", work_ / "probe.exr", "--spec", work_ / "small.json", "--out",
+                               work_ / "out", "--server", d.addresses()[0], "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const std::vector<json> events = JsonLines(r.out);
+  ASSERT_GE(events.size(), 3u);
+  EXPECT_TRUE(events.front().contains("queued"));
+  EXPECT_EQ(events.front()["queued"]["position"], 0);
+  const json& done = events.back().at("done");
+
+  // The folder holds exactly the outputs of the Done event, each with its digest.
+  std::vector<std::string> names;
+  for (const json& f : done.at("outputs")) {
+    const std::string path = f.at("path");
+    names.push_back(path);
+    const std::string bytes = ReadFile(work_ / "out/" + path);
+    EXPECT_EQ(Sha256Hex(bytes), f.at("digest").at("hash")) << path;
+    EXPECT_EQ(std::to_string(bytes.size()), f.at("digest").at("size_bytes").get<std::string>())
+        << path;
+  }
+  EXPECT_EQ(ListDir(work_ / "out"), names);
+  ExpectNoLeftovers(work_.path());
+
+  // The manifest describes the files: sizes match the images, every named file exists.
+  const json m = json::parse(ReadFile(work_ / "out/manifest.json"));
+  EXPECT_EQ(m.at("schema"), "probebake.manifest/1");
+  EXPECT_EQ(m.at("key"), done.at("key"));
+  EXPECT_EQ(m.at("probe").at("digest"), "sha256:" + Sha256Hex(ReadFile(work_ / "probe.exr")));
+  EXPECT_EQ(m.at("probe").at("face_size"), 16);
+  const auto check_cube = [&](const json& entry) {
+    const std::string file = entry.at("file");
+    const engine::Image img = engine::ReadImageFile(work_ / "out/" + file);
+    EXPECT_EQ(img.width, entry.at("size").get<int>()) << file;
+    EXPECT_EQ(img.height, 6 * entry.at("size").get<int>()) << file;
+  };
+  check_cube(m.at("irradiance"));
+  EXPECT_EQ(m.at("irradiance").at("size"), 8);
+  EXPECT_EQ(m.at("sh").at("order"), 3);
+  EXPECT_EQ(m.at("sh").at("radiance").size(), 9u);
+  const json& levels = m.at("specular").at("levels");
+  ASSERT_EQ(levels.size(), 3u);
+  for (const json& l : levels) check_cube(l);
+  EXPECT_EQ(levels[0].at("kernel").at("type"), "mirror");
+  EXPECT_EQ(levels[1].at("kernel").at("type"), "ggx");
+  EXPECT_EQ(levels[1].at("kernel").at("alpha"), 0.25);
+  std::size_t named = 2;  // manifest.json and irradiance.exr
+  named += levels.size();
+  EXPECT_EQ(names.size(), named);
+
+  // Status and cancel of the finished job; fetch writes the same files again.
+  const std::string id = events.back().at("job_id");
+  const ProcessResult status = Cli({"status", id, "--server", d.addresses()[0], "--json"});
+  ASSERT_EQ(status.exit_code, 0) << status.err;
+  EXPECT_EQ(json::parse(status.out).at("state"), "JOB_STATE_SUCCEEDED");
+  const ProcessResult cancel = Cli({"cancel", id, "--server", d.addresses()[0]});
+  EXPECT_EQ(cancel.exit_code, 0);
+  EXPECT_NE(cancel.out.find("already succeeded"), std::string::npos);
+  const ProcessResult fetch =
+      Cli({"fetch", id, "--out", work_ / "again", "--server", d.addresses()[0]});
+  ASSERT_EQ(fetch.exit_code, 0) << fetch.err;
+  for (const std::string& n : names)
+    EXPECT_EQ(ReadFile(work_ / "again/" + n), ReadFile(work_ / "out/" + n));
+  EXPECT_EQ(d.Stop(), 0);
+}
+
+TEST_F(CliTest, SameBytesAsTheInProcessBake) {
+  // A real CC0 probe (1024 x 512 lat-long), baked through the daemon and by probebaked bake.
+  const std::string probe = std::string(PROBEBAKE_TEST_DATA) + "/studio.exr";
+  WriteFile(work_ / "real.json", R"({"input": {"face_size": 32}, "irradiance": {"size": 16},
+      "sh": {"order": 4}, "specular": {"lobe": "ggx", "levels": [{"roughness": 0.0},
+      {"roughness": 0.3, "size": 16}, {"roughness": 0.8, "size": 8}]}, "pixel": "half"})");
+  TempDir sock;
+  Daemon d({"unix:" + (sock / "d.sock")});
+  const auto t0 = std::chrono::steady_clock::now();
+  const ProcessResult through = Cli({"bake", probe, "--spec", work_ / "real.json", "--out",
+                                     work_ / "daemon", "--server", d.addresses()[0], "--quiet"});
+  const auto t1 = std::chrono::steady_clock::now();
+  const ProcessResult local =
+      RunProcess({PROBEBAKED_BIN, "bake", probe, "--spec", work_ / "real.json", "--out",
+                  work_ / "local", "--quiet", "--no-cache"});  // a real bake, not a cache hit
+  const auto t2 = std::chrono::steady_clock::now();
+  ASSERT_EQ(through.exit_code, 0) << through.err;
+  ASSERT_EQ(local.exit_code, 0) << local.err;
+  const std::vector<std::string> files = ListDir(work_ / "local");
+  ASSERT_EQ(ListDir(work_ / "daemon"), files);
+  for (const std::string& f : files) {
+    if (f == "manifest.json") continue;
+    EXPECT_EQ(ReadFile(work_ / "daemon/" + f), ReadFile(work_ / "local/" + f)) << f << " differs";
+  }
+  EXPECT_EQ(WithoutTimings(json::parse(ReadFile(work_ / "daemon/manifest.json"))),
+            WithoutTimings(json::parse(ReadFile(work_ / "local/manifest.json"))));
+  // Reported, not asserted (timings never decide a test).
+  const double through_ms = std::chrono::duration<double, std::milli>(t1 - t0).count();
+  const double local_ms = std::chrono::duration<double, std::milli>(t2 - t1).count();
+  RecordProperty("through_daemon_ms", std::to_string(through_ms));
+  RecordProperty("in_process_ms", std::to_string(local_ms));
+  std::printf("round trip: probebake bake %.0f ms, probebaked bake %.0f ms, ratio %.2f\n",
+              through_ms, local_ms, through_ms / local_ms);
+  EXPECT_EQ(d.Stop(), 0);
+}
+
+TEST_F(CliTest, ExitCodes) {
+  Daemon d({"127.0.0.1:0"});
+  const std::string server = d.addresses()[0];
+  // Bad spec: 3, and the message names the field.
+  WriteFile(work_ / "bad.json", R"({"irradiance": {"size": 5000}})");
+  ProcessResult r = Cli({"bake", work_ / "probe.exr", "--spec", work_ / "bad.json", "--out",
+                         work_ / "o", "--server", server});
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.err.find("irradiance.size"), std::string::npos) << r.err;
+  WriteFile(work_ / "unknown.json", R"({"irradiance": {"sise": 8}})");
+  r = Cli({"bake", work_ / "probe.exr", "--spec", work_ / "unknown.json", "--out", work_ / "o",
+           "--server", server});
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.err.find("sise"), std::string::npos) << r.err;
+  // A probe that is not an image: 3.
+  WriteFile(work_ / "junk.exr", "junk");
+  r = Cli({"bake", work_ / "junk.exr", "--spec", work_ / "small.json", "--out", work_ / "o",
+           "--server", server});
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  // A missing probe: 3.
+  r = Cli({"bake", work_ / "none.exr", "--spec", work_ / "small.json", "--out", work_ / "o",
+           "--server", server});
+  EXPECT_EQ(r.exit_code, 3) << r.err;
+  // No server: 4.
+  r = Cli({"bake", work_ / "probe.exr", "--spec", work_ / "small.json", "--out", work_ / "o",
+           "--server", "unix:" + (work_ / "nobody.sock")});
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  // Usage: 2.
+  r = Cli({"bake", work_ / "probe.exr"});
+  EXPECT_EQ(r.exit_code, 2);
+  // An output folder that is not ours to replace: 7, and it is left alone.
+  fs::create_directories(work_ / "taken");
+  WriteFile(work_ / "taken/keep.txt", "mine");
+  r = Cli({"bake", work_ / "probe.exr", "--spec", work_ / "small.json", "--out", work_ / "taken",
+           "--server", server});
+  EXPECT_EQ(r.exit_code, 7) << r.err;
+  EXPECT_EQ(ListDir(work_ / "taken"), std::vector<std::string>{"keep.txt"});
+  // The server from $PROBEBAKE_SERVER, and --server over it.
+  r = Cli({"info"}, {{"PROBEBAKE_SERVER", server}});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  r = Cli({"info", "--server", server}, {{"PROBEBAKE_SERVER", "unix:" + (work_ / "nobody.sock")}});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  r = Cli({"info"}, {{"PROBEBAKE_SERVER", "unix:" + (work_ / "nobody.sock")}});
+  EXPECT_EQ(r.exit_code, 4) << r.err;
+  // An unknown job: 3.
+  r = Cli({"status", "job-0123456789abcdef", "--server", server});
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_FALSE(fs::exists(work_ / "o"));
+  ExpectNoLeftovers(work_.path());
+  EXPECT_EQ(d.Stop(), 0);
+}
+
+TEST_F(CliTest, InterruptCancelsTheJob) {
+  Daemon d({"127.0.0.1:0"});
+  Process cli({PROBEBAKE_BIN, "bake", work_ / "probe.exr", "--spec", work_ / "slow.json", "--out",
+               work_ / "out", "--server", d.addresses()[0], "--json"},
+              {}, work_ / "cli.out", work_ / "cli.err");
+  ASSERT_TRUE(WaitFor([&] { return cli.Stdout().find("\"fraction\"") != std::string::npos; }, 30s));
+  cli.Signal(SIGINT);
+  const auto code = cli.Wait(30s);
+  ASSERT_TRUE(code.has_value());
+  EXPECT_EQ(*code, 5) << cli.Stderr();
+  EXPECT_FALSE(fs::exists(work_ / "out"));
+  ExpectNoLeftovers(work_.path());
+  const std::string id = JsonLines(cli.Stdout()).front().at("job_id");
+  auto stub = d.Stub();
+  v1::JobStatus status;
+  EXPECT_TRUE(WaitFor(
+      [&] {
+        grpc::ClientContext ctx;
+        v1::GetJobRequest get;
+        get.set_job_id(id);
+        return stub->GetJob(&ctx, get, &status).ok() && status.state() == v1::JOB_STATE_FAILED;
+      },
+      10s));
+  EXPECT_EQ(status.last_event().failed().code_name(), "CANCELLED");
+  EXPECT_EQ(d.Stop(), 0);
+}
+
+TEST_F(CliTest, TimeoutShorterThanTheBake) {
+  Daemon d({"127.0.0.1:0"});
+  const ProcessResult r = Cli({"bake", work_ / "probe.exr", "--spec", work_ / "slow.json", "--out",
+                               work_ / "out", "--server", d.addresses()[0], "--timeout", "0.5"});
+  EXPECT_EQ(r.exit_code, 5) << r.err;
+  EXPECT_NE(r.err.find("DEADLINE_EXCEEDED"), std::string::npos) << r.err;
+  EXPECT_FALSE(fs::exists(work_ / "out"));
+  ExpectNoLeftovers(work_.path());
+  EXPECT_EQ(d.Stop(), 0);
+}
+
+TEST_F(CliTest, AutoStartsTheLocalDaemonAndItExitsWhenIdle) {
+  TempDir runtime;  // mode 0700, as $XDG_RUNTIME_DIR is
+  const EnvChanges env = {{"XDG_RUNTIME_DIR", runtime.path()},
+                          {"PROBEBAKE_SERVER", std::nullopt},
+                          {"PROBEBAKED", std::nullopt},  // found next to the probebake binary
+                          {"PROBEBAKE_IDLE_EXIT_SECONDS", "3"}};
+  const std::string socket = runtime / "probebake/probebaked.sock";
+  ASSERT_FALSE(fs::exists(socket));
+  ProcessResult r = Cli(
+      {"bake", work_ / "probe.exr", "--spec", work_ / "small.json", "--out", work_ / "out"}, env);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_TRUE(fs::exists(work_ / "out/manifest.json"));
+  EXPECT_TRUE(fs::exists(socket));
+  EXPECT_EQ((fs::status(runtime / "probebake").permissions() & fs::perms::all),
+            fs::perms::owner_all);
+  // The same daemon answers the next command (nothing else is started: its lock is held).
+  r = Cli({"info"}, env);
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("reference"), std::string::npos);
+  const int lock = ::open((socket + ".lock").c_str(), O_RDWR);
+  ASSERT_GE(lock, 0);
+  EXPECT_NE(::flock(lock, LOCK_EX | LOCK_NB), 0);
+  // Idle for 3 s, it exits and removes its socket and releases the lock.
+  EXPECT_TRUE(WaitFor([&] { return !fs::exists(socket); }, 30s));
+  EXPECT_TRUE(WaitFor([&] { return ::flock(lock, LOCK_EX | LOCK_NB) == 0; }, 10s));
+  ::close(lock);
+  EXPECT_NE(ReadFile(runtime / "probebake/probebaked.log").find("reason=idle"), std::string::npos);
+}
+
+TEST_F(CliTest, ServeDefaultsToThePerUserSocket) {
+  TempDir runtime;
+  const EnvChanges env = {{"XDG_RUNTIME_DIR", runtime.path()},
+                          {"PROBEBAKE_SERVER", std::nullopt},
+                          {"PROBEBAKED", "/bin/false"}};  // no auto-start: the daemon must answer
+  Process daemon({PROBEBAKED_BIN, "serve", "--ready-file", runtime / "ready.json"}, env,
+                 runtime / "d.out", runtime / "d.err");
+  ASSERT_TRUE(WaitFor([&] { return fs::exists(runtime / "ready.json"); }, 20s)) << daemon.Stderr();
+  const ProcessResult r = Cli({"status"}, env);
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("accepting jobs"), std::string::npos);
+  // A second daemon on the same socket refuses to start.
+  const ProcessResult second = RunProcess({PROBEBAKED_BIN, "serve"}, env);
+  EXPECT_EQ(second.exit_code, 4);
+  EXPECT_NE(second.err.find("another probebaked"), std::string::npos) << second.err;
+  daemon.Signal(SIGTERM);
+  EXPECT_EQ(daemon.Wait(30s).value_or(-1), 0);
+}
+
+TEST_F(CliTest, ValidateUsesTheServersValidatorLocally) {
+  ProcessResult r =
+      Cli({"validate", work_ / "probe.exr", "--spec", work_ / "small.json", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const json report = json::parse(r.out);
+  EXPECT_TRUE(report.at("valid").get<bool>());
+  EXPECT_EQ(report.at("probe").at("layout"), "latlong");
+  EXPECT_EQ(report.at("probe").at("face_size"), 16);
+  EXPECT_EQ(report.at("stages"), 5);
+  WriteFile(work_ / "bad.json", R"({"specular": {"lobe": "ggx", "levels": [{"roughness": -1}]}})");
+  r = Cli({"validate", work_ / "probe.exr", "--spec", work_ / "bad.json"});
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.err.find("specular.levels[0].roughness"), std::string::npos) << r.err;
+  r = Cli({"validate", "--spec", work_ / "small.json"});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  WriteFile(work_ / "junk.exr", "junk");
+  r = Cli({"validate", work_ / "junk.exr", "--spec", work_ / "small.json"});
+  EXPECT_EQ(r.exit_code, 3);
+  EXPECT_NE(r.err.find("junk.exr"), std::string::npos) << r.err;
+}
+
+TEST_F(CliTest, ServeConfigFileAndFlags) {
+  // Unknown keys and wrong types are errors naming the key (exit 2).
+  WriteFile(work_ / "unknown.json", R"({"max_queued_jobs": 3, "max_queue": 4})");
+  ProcessResult r = RunProcess(
+      {PROBEBAKED_BIN, "serve", "--config", work_ / "unknown.json", "--listen", "127.0.0.1:0"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("max_queue: unknown key"), std::string::npos) << r.err;
+  WriteFile(work_ / "type.json", R"({"max_queued_jobs": -3})");
+  r = RunProcess(
+      {PROBEBAKED_BIN, "serve", "--config", work_ / "type.json", "--listen", "127.0.0.1:0"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("max_queued_jobs"), std::string::npos) << r.err;
+  r = RunProcess({PROBEBAKED_BIN, "serve", "--no-such-flag"});
+  EXPECT_EQ(r.exit_code, 2);
+
+  // Flags override the file; JSON logs are one object per line.
+  WriteFile(work_ / "good.json",
+            R"({"max_queued_jobs": 5, "max_concurrent_bakes": 2, "log_format": "json"})");
+  {
+    Daemon d({"127.0.0.1:0"}, {"--config", work_ / "good.json", "--max-queued-jobs", "3"});
+    auto stub = d.Stub();
+    grpc::ClientContext ctx;
+    v1::ServerInfoResponse info;
+    ASSERT_TRUE(stub->ServerInfo(&ctx, v1::ServerInfoRequest(), &info).ok());
+    EXPECT_EQ(info.limits().max_queued_jobs(), 3u);
+    EXPECT_EQ(info.limits().max_concurrent_bakes(), 2u);
+    EXPECT_EQ(d.Stop(), 0);
+    const std::vector<json> lines = JsonLines(d.Log());
+    ASSERT_GE(lines.size(), 2u);
+    for (const json& l : lines) {
+      EXPECT_TRUE(l.contains("ts") && l.contains("level") && l.contains("msg")) << l.dump();
+    }
+    EXPECT_TRUE(std::any_of(lines.begin(), lines.end(),
+                            [](const json& l) { return l.at("msg") == "serving"; }));
+  }
+}
+
+}  // namespace
+}  // namespace probebake::it

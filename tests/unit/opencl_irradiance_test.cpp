@@ -1,0 +1,142 @@
+// The `hierarchical` irradiance profile (kernels/irradiance_gather.cl) against the float64
+// reference.
+//
+// Bound 1e-3 relative RMS, derived: over every pyramid node wholly inside an output's hemisphere
+// the moment sums r.G and r.M_c are the reference's own sums (exact up to float rounding, ~1e-6);
+// only nodes straddling the horizon at the terminator level (face 64, or the source if smaller)
+// are approximated. Such a node of angular size h carries kernel values |r.omega| <= h, and the
+// clamp changes its sum by at most ~ Omega h / 8; about 2 pi / h of them line the horizon, so the
+// weight they misplace is <= 2 pi / h * h^2 * h / 8 = pi h^2 / 4 against a total of pi, i.e.
+// h^2 / 4 = 2.4e-4 at h = 2/64, times the radiance contrast across the horizon (< ~4 on real
+// skies and on the cases below). The test asserts 1e-3.
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstdio>
+#include <filesystem>
+#include <glm/geometric.hpp>
+#include <random>
+
+#include "engine/cubemap.h"
+#include "engine/executor.h"
+#include "engine/opencl/filters.h"
+#include "engine/opencl/runtime.h"
+#include "engine/probe.h"
+#include "engine/reference.h"
+
+namespace probebake::engine {
+namespace {
+
+namespace fs = std::filesystem;
+
+opencl::Runtime& TestRuntime() {
+  static opencl::Runtime runtime([] {
+    opencl::RuntimeConfig c;
+    c.cache_dir = std::string(PROBEBAKE_BUILD_DIR) + "/pocl-kcache";
+    return c;
+  }());
+  return runtime;
+}
+
+Executor& TestExecutor() {
+  static Executor executor(2);
+  return executor;
+}
+
+// A probe of tests/data (the first lat-long one) at face size `face`, else a synthetic sky.
+CubeMap TestProbe(int face, std::string* name) {
+  std::error_code ec;
+  std::vector<fs::path> files;
+  for (const auto& e : fs::directory_iterator(PROBEBAKE_TEST_DATA, ec))
+    if (e.path().extension() == ".exr") files.push_back(e.path());
+  std::sort(files.begin(), files.end());
+  for (const fs::path& f : files) {
+    InputOptions io;
+    io.face_size = face;
+    Probe p = LoadProbe(ReadFileBytes(f.string(), {}), io, {}, f.string());
+    if (p.layout == Layout::kLatLong) {
+      *name = f.filename().string();
+      return std::move(p.cube);
+    }
+  }
+  *name = "synthetic sky";
+  CubeMap c(face);
+  for (int f = 0; f < 6; ++f)
+    for (int j = 0; j < face; ++j)
+      for (int i = 0; i < face; ++i) {
+        const glm::dvec3 d = TexelDirection(f, i, j, face);
+        float* t = c.Texel(f, i, j);
+        t[0] = static_cast<float>(0.2 + 0.5 * std::max(0.0, d.y) +
+                                  3.0 * std::pow(std::max(0.0, d.x), 40.0));
+        t[1] = static_cast<float>(0.3 + 0.6 * std::max(0.0, d.y));
+        t[2] = static_cast<float>(0.4 + 1.2 * std::max(0.0, d.y) + 0.1 * d.z);
+      }
+  return c;
+}
+
+double RelRms(const CubeMap& out, const SourceTexels& src) {
+  const std::vector<glm::dvec3> dirs = CubeDirections(out.size);
+  double e2 = 0, r2 = 0;
+  for (std::size_t t = 0; t < dirs.size(); ++t) {
+    const auto ref = ReferenceFilterAt(src, ReferenceLobe{ReferenceKernel::kCosine}, dirs[t]);
+    for (int c = 0; c < 3; ++c) {
+      e2 += (out.texels[t * 3 + c] - ref[c]) * (out.texels[t * 3 + c] - ref[c]);
+      r2 += ref[c] * ref[c];
+    }
+  }
+  return std::sqrt(e2 / r2);
+}
+
+constexpr double kBound = 1e-3;
+
+TEST(OpenClIrradiance, ProbeWithinBound) {
+  NullJobControl control;
+  std::string name;
+  const CubeMap cube = TestProbe(64, &name);
+  const SourceTexels src = MakeSourceTexels(cube);
+  opencl::DeviceSource device(TestRuntime(), cube, TestExecutor());
+  for (int size : {16, 8, 2, 1}) {
+    const CubeMap out =
+        opencl::IrradianceGather(device, size, opencl::IrradiancePlanOptions{}, control);
+    const double e = RelRms(out, src);
+    std::printf("hierarchical irradiance %s size %2d: relative RMS %.2e\n", name.c_str(), size, e);
+    EXPECT_LT(e, kBound) << name << " size " << size;
+  }
+}
+
+TEST(OpenClIrradiance, ConstantInputIsExact) {
+  NullJobControl control;
+  CubeMap cube(32);
+  for (float& v : cube.texels) v = 3.25f;
+  opencl::DeviceSource device(TestRuntime(), cube, TestExecutor());
+  for (int size : {16, 5, 2, 1}) {
+    const CubeMap out =
+        opencl::IrradianceGather(device, size, opencl::IrradiancePlanOptions{}, control);
+    for (float v : out.texels) ASSERT_EQ(v, 3.25f) << "size " << size;
+  }
+}
+
+// A sun of 1e6 on the cube corner over a sky of 1 (one corner texel of each of the three faces)
+// and a hot texel on an edge: outputs finite, >= 0, within the bound.
+TEST(OpenClIrradiance, SunOnCornerAndHotEdgeTexel) {
+  NullJobControl control;
+  const int n = 32;
+  CubeMap cube(n);
+  for (float& v : cube.texels) v = 1.0f;
+  for (float* t :
+       {cube.Texel(kPosX, 0, 0), cube.Texel(kPosY, n - 1, n - 1), cube.Texel(kPosZ, n - 1, 0)})
+    for (int c = 0; c < 3; ++c) t[c] = 1e6f;
+  cube.Texel(kNegZ, n / 2, n - 1)[1] = 5e3f;
+  const SourceTexels src = MakeSourceTexels(cube);
+  opencl::DeviceSource device(TestRuntime(), cube, TestExecutor());
+  for (int size : {8, 2}) {
+    const CubeMap out =
+        opencl::IrradianceGather(device, size, opencl::IrradiancePlanOptions{}, control);
+    for (float v : out.texels) ASSERT_TRUE(std::isfinite(v) && v >= 0.0f);
+    EXPECT_LT(RelRms(out, src), kBound) << "size " << size;
+  }
+}
+
+}  // namespace
+}  // namespace probebake::engine

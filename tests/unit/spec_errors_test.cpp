@@ -1,0 +1,156 @@
+// Spec validation at the edge (server/service/spec_convert): every bad spec is EngineError
+// kInvalidSpec with a message naming the field path; good specs convert to the documented
+// engine values.
+#include <gtest/gtest.h>
+
+#include <string>
+
+#include "engine/errors.h"
+#include "engine/job.h"
+#include "service/spec_convert.h"
+
+namespace probebake::service {
+namespace {
+
+using engine::EngineError;
+using engine::ErrorCode;
+
+// Parses and converts; returns the error message (empty if it converted).
+std::string SpecError(const std::string& json) {
+  try {
+    ToEngineJob(ParseSpecJson(json));
+  } catch (const EngineError& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidSpec) << e.what();
+    return e.what();
+  }
+  return {};
+}
+
+struct BadSpec {
+  const char* json;
+  std::vector<const char*> must_name;  // substrings the message must hold (field path, value)
+};
+
+// One test over every case (each gtest case is its own ctest process, ~0.4 s of start-up).
+const std::vector<BadSpec>& BadSpecs() {
+  static const std::vector<BadSpec> cases = {
+      // unknown fields, at the top and nested (protobuf's JSON parser names them)
+      BadSpec{R"({"irradiance": {"size": 8}, "colour": "red"})", {"colour"}},
+      BadSpec{R"({"specular": {"lobe": "ggx", "levels": [{"roughness": 0.5}], "foo": 1}})",
+              {"specular", "foo"}},
+      BadSpec{R"({"specular": {"lobe": "ggx", "levels": [{"roughnes": 0.5}]}})",
+              {"specular.levels[0]", "roughnes"}},
+      // out of range
+      BadSpec{R"({"specular": {"lobe": "ggx", "levels": [{"roughness": 1.5}]}})",
+              {"specular.levels[0].roughness", "1.5"}},
+      BadSpec{
+          R"({"specular": {"lobe": "ggx", "levels": [{"roughness": 0.2}, {"roughness": -0.1}]}})",
+          {"specular.levels[1].roughness"}},
+      BadSpec{R"({"specular": {"lobe": "phong", "levels": [{"exponent": 2e6}]}})",
+              {"specular.levels[0].exponent"}},
+      BadSpec{R"({"specular": {"lobe": "ggx", "levels": [{"roughness": 0.5, "size": 0}]}})",
+              {"specular.levels[0].size"}},
+      BadSpec{R"({"irradiance": {"size": 0}})", {"irradiance.size"}},
+      BadSpec{R"({"irradiance": {"size": 5000}})", {"irradiance.size"}},
+      BadSpec{R"({"sh": {"order": 0}})", {"sh.order"}},
+      BadSpec{R"({"sh": {"order": 9}})", {"sh.order"}},
+      BadSpec{R"({"sh": {"order": 3, "window": "box"}})", {"sh.window", "box"}},
+      BadSpec{R"({"sh": {}, "input": {"face_size": 0}})", {"input.face_size"}},
+      BadSpec{R"({"sh": {}, "input": {"rotation_deg": 400}})", {"input.rotation_deg"}},
+      BadSpec{R"({"sh": {}, "input": {"max_value": 0}})", {"input.max_value"}},
+      // enumerations
+      BadSpec{R"({"specular": {"lobe": "foo", "levels": [{"roughness": 0.5}]}})",
+              {"specular.lobe", "foo"}},
+      BadSpec{R"({"specular": {"levels": [{"roughness": 0.5}]}})", {"specular.lobe"}},
+      BadSpec{R"({"sh": {}, "input": {"layout": "sphere"}})", {"input.layout", "sphere"}},
+      BadSpec{R"({"sh": {}, "input": {"sanitize": "fix"}})", {"input.sanitize"}},
+      BadSpec{R"({"irradiance": {"profile": "fast"}})", {"irradiance.profile", "fast"}},
+      BadSpec{R"({"sh": {}, "pixel": "double"})", {"pixel", "double"}},
+      // levels missing, empty, too many, or of the wrong kind for the lobe
+      BadSpec{R"({"specular": {"lobe": "ggx"}})", {"specular.levels"}},
+      BadSpec{R"({"specular": {"lobe": "ggx", "levels": []}})", {"specular.levels"}},
+      BadSpec{R"({"specular": {"lobe": "ggx", "levels": [{"roughness": 0.1}, {"roughness": 0.1},
+            {"roughness": 0.1}, {"roughness": 0.1}, {"roughness": 0.1}, {"roughness": 0.1},
+            {"roughness": 0.1}, {"roughness": 0.1}, {"roughness": 0.1}, {"roughness": 0.1},
+            {"roughness": 0.1}, {"roughness": 0.1}, {"roughness": 0.1}, {"roughness": 0.1},
+            {"roughness": 0.1}, {"roughness": 0.1}, {"roughness": 0.1}]}})",
+              {"specular.levels"}},
+      BadSpec{R"({"specular": {"lobe": "phong", "levels": [{"roughness": 0.5}]}})",
+              {"specular.levels[0]", "exponent"}},
+      BadSpec{R"({"specular": {"lobe": "ggx", "levels": [{"roughness": 0.5, "exponent": 4}]}})",
+              {"specular.levels[0]"}},
+      // type errors and malformed JSON
+      BadSpec{R"({"specular": {"lobe": "ggx", "levels": [{"roughness": "high"}]}})",
+              {"specular.levels[0].roughness"}},
+      BadSpec{R"({"irradiance": {"size": 8})", {"spec"}},
+      // nothing asked for
+      BadSpec{R"({})", {"spec"}}, BadSpec{R"({"input": {"layout": "auto"}})", {"spec"}}};
+  return cases;
+}
+
+TEST(SpecErrors, NameTheField) {
+  for (const BadSpec& c : BadSpecs()) {
+    const std::string msg = SpecError(c.json);
+    EXPECT_FALSE(msg.empty()) << "accepted: " << c.json;
+    for (const char* part : c.must_name)
+      EXPECT_NE(msg.find(part), std::string::npos) << c.json << " -> " << msg;
+  }
+}
+
+TEST(SpecConvert, GoodSpecGivesTheDocumentedJob) {
+  const engine::Job job = ToEngineJob(ParseSpecJson(R"({
+      "input": {"layout": "latlong", "face_size": 64, "rotation_deg": 90, "sanitize": "strict"},
+      "irradiance": {"size": 16, "profile": "reference"},
+      "sh": {"order": 4},
+      "specular": {"lobe": "ggx", "size": 128, "levels": [{"roughness": 0.0},
+                   {"roughness": 0.25, "size": 64}, {"roughness": 1.0}]},
+      "pixel": "half"})"));
+  EXPECT_EQ(job.input.layout, engine::Layout::kLatLong);
+  EXPECT_EQ(job.input.face_size, 64);
+  EXPECT_EQ(job.input.rotation_deg, 90);
+  EXPECT_EQ(job.input.sanitize, engine::SanitizePolicy::kStrict);
+  ASSERT_TRUE(job.irradiance);
+  EXPECT_EQ(job.irradiance->size, 16);
+  EXPECT_EQ(job.irradiance->profile, engine::Profile::kReference);
+  ASSERT_TRUE(job.sh);
+  EXPECT_EQ(job.sh->order, 4);
+  ASSERT_TRUE(job.specular);
+  EXPECT_EQ(job.specular->lobe, engine::Lobe::kGgx);
+  EXPECT_EQ(job.specular->size, 128);
+  ASSERT_EQ(job.specular->levels.size(), 3u);
+  EXPECT_EQ(job.specular->levels[1].roughness, 0.25);
+  EXPECT_EQ(job.specular->levels[1].size, 64);
+  EXPECT_EQ(job.pixel, engine::PixelType::kHalf);
+  // Absent sections ask for nothing; absent scalars take the documented defaults.
+  const engine::Job sh_only = ToEngineJob(ParseSpecJson(R"({"sh": {}})"));
+  EXPECT_FALSE(sh_only.irradiance);
+  EXPECT_FALSE(sh_only.specular);
+  EXPECT_EQ(sh_only.sh->order, engine::kDefaultShOrder);
+  EXPECT_EQ(sh_only.input.layout, engine::Layout::kAuto);
+  EXPECT_EQ(sh_only.input.sanitize, engine::SanitizePolicy::kClamp);
+  EXPECT_EQ(sh_only.input.max_value, engine::kDefaultMaxValue);
+  EXPECT_EQ(sh_only.pixel, engine::PixelType::kFloat);
+  const engine::Job irr = ToEngineJob(ParseSpecJson(R"({"irradiance": {}})"));
+  EXPECT_EQ(irr.irradiance->size, engine::kDefaultIrradianceSize);
+}
+
+// Resolve: alpha = roughness^2 (CONVENTIONS), roughness 0 is the mirror level, Blinn levels
+// record their shininess, and a level's kind must match the lobe.
+TEST(SpecConvert, ResolveTurnsLevelsIntoKernels) {
+  engine::Job job = ToEngineJob(ParseSpecJson(
+      R"({"specular": {"lobe": "ggx", "levels": [{"roughness": 0.0}, {"roughness": 0.5}]}})"));
+  engine::Resolve(job, 64);
+  EXPECT_EQ(job.specular->levels[0].kernel.type, engine::LevelKernel::Type::kMirror);
+  EXPECT_EQ(job.specular->levels[0].size, 64);
+  EXPECT_EQ(job.specular->levels[1].kernel.type, engine::LevelKernel::Type::kGgx);
+  EXPECT_EQ(job.specular->levels[1].kernel.alpha, 0.25);
+  engine::Job blinn = ToEngineJob(
+      ParseSpecJson(R"({"specular": {"lobe": "blinn", "levels": [{"shininess": 32}]}})"));
+  engine::Resolve(blinn, 64);
+  EXPECT_EQ(blinn.specular->levels[0].kernel.type, engine::LevelKernel::Type::kPhong);
+  EXPECT_EQ(blinn.specular->levels[0].kernel.shininess, 32.0);
+  EXPECT_EQ(blinn.specular->levels[0].kernel.exponent, engine::BlinnToPhongExponent(32.0));
+}
+
+}  // namespace
+}  // namespace probebake::service
