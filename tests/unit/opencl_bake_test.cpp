@@ -12,20 +12,14 @@
 #include "engine/executor.h"
 #include "engine/opencl/runtime.h"
 #include "engine/probe.h"
+#include "support/opencl_fixture.h"
 #include "service/spec_convert.h"
 #include "support/test_files.h"
 
 namespace probebake::engine {
 namespace {
 
-opencl::Runtime& TestRuntime() {
-  static opencl::Runtime runtime([] {
-    opencl::RuntimeConfig c;
-    c.cache_dir = std::string(PROBEBAKE_BUILD_DIR) + "/pocl-kcache";
-    return c;
-  }());
-  return runtime;
-}
+using test_support::TestRuntime;
 
 Probe SmallProbe(int n, float value) {
   Probe p;

@@ -31,25 +31,16 @@
 #include "engine/opencl/runtime.h"
 #include "engine/probe.h"
 #include "engine/reference.h"
+#include "support/opencl_fixture.h"
 
 namespace probebake::engine {
 namespace {
 
 namespace fs = std::filesystem;
 
-opencl::Runtime& TestRuntime() {
-  static opencl::Runtime runtime([] {
-    opencl::RuntimeConfig c;
-    c.cache_dir = std::string(PROBEBAKE_BUILD_DIR) + "/pocl-kcache";
-    return c;
-  }());
-  return runtime;
-}
+using test_support::TestRuntime;
 
-Executor& TestExecutor() {
-  static Executor executor(2);
-  return executor;
-}
+using test_support::TestExecutor;
 
 // Real probes from tests/data at face size `face`; a synthetic sky with a sun if there are none.
 std::vector<std::pair<std::string, CubeMap>> TestProbes(int face) {

@@ -24,25 +24,16 @@
 #include "engine/opencl/runtime.h"
 #include "engine/probe.h"
 #include "engine/reference.h"
+#include "support/opencl_fixture.h"
 
 namespace probebake::engine {
 namespace {
 
 namespace fs = std::filesystem;
 
-opencl::Runtime& TestRuntime() {
-  static opencl::Runtime runtime([] {
-    opencl::RuntimeConfig c;
-    c.cache_dir = std::string(PROBEBAKE_BUILD_DIR) + "/pocl-kcache";
-    return c;
-  }());
-  return runtime;
-}
+using test_support::TestRuntime;
 
-Executor& TestExecutor() {
-  static Executor executor(2);
-  return executor;
-}
+using test_support::TestExecutor;
 
 // A probe of tests/data (the first lat-long one) at face size `face`, else a synthetic sky.
 CubeMap TestProbe(int face, std::string* name) {

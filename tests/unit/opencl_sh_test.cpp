@@ -18,23 +18,14 @@
 #include "engine/opencl/runtime.h"
 #include "engine/reference.h"
 #include "engine/sh.h"
+#include "support/opencl_fixture.h"
 
 namespace probebake::engine {
 namespace {
 
-opencl::Runtime& TestRuntime() {
-  static opencl::Runtime runtime([] {
-    opencl::RuntimeConfig c;
-    c.cache_dir = std::string(PROBEBAKE_BUILD_DIR) + "/pocl-kcache";
-    return c;
-  }());
-  return runtime;
-}
+using test_support::TestRuntime;
 
-Executor& TestExecutor() {
-  static Executor executor(2);
-  return executor;
-}
+using test_support::TestExecutor;
 
 constexpr double kBound = 1e-6;
 
