@@ -28,7 +28,7 @@
 // gives p = s/4; the optimum tends to p = s/4 - 5/8 (|p - (s - 2.5)/4| < 3e-3 for s >= 20), so
 // s/p -> 4 + 10/s -> 4.
 //
-// Fitted closed form over s in [kFitShininessMin, kFitShininessMax] (the range the issue uses):
+// Fitted closed form over s in [kFitShininessMin, kFitShininessMax] (the shininess range the pipeline supports):
 //     s / p = 4 + c1 t + c2 t^2 + c3 t^3,    t = 1 / (s + d)
 //     c1 = 9.1273643, c2 = 89.692112, c3 = -185.0005, d = 2.3583601
 // (minimax of the relative error of p over 2001 log-spaced s). Its residual, max |p_fit/p_opt - 1|

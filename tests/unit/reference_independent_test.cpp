@@ -15,7 +15,7 @@
 // so the float64 values agree to ~1e-12. The engine then stores float32, which rounds to within
 // 2^-24 = 6e-8 relative. Hence every value must agree to kPerValue = 2^-23 (twice the storage
 // rounding, the 1e-12 being invisible at that scale), and the relative RMS over every value of an
-// output to the 1e-5 of the definition of done (which the per-value bound implies).
+// output to the 1e-5 relative RMS the reference is held to (which the per-value bound implies).
 // SH coefficients are stored as float64 in the manifest (17 significant digits round-trip
 // exactly), and they are sums of mixed-sign terms: each coefficient k must agree to
 // (2n + 20) eps sum_j |L_j Y_k(omega_j) Omega_j| (two n-term summations in different orders,

@@ -116,10 +116,10 @@ TEST(Seams, GroundTruthSeesTheClampAndWarpRemovesIt) {
 // 50-100 %) / warp on a real probe, GGX and Phong levels of 8, 16 and 32 texels, each filtered by
 // the float64 reference at the fix-up's directions. Run with
 //   probebake_unit_tests --gtest_also_run_disabled_tests --gtest_filter='SeamTable.*'
-// (PROBEBAKE_SEAM_PROBE names the probe; default /work/shared/probes/courtyard.exr).
+// (PROBEBAKE_SEAM_PROBE names the probe; default tests/data/sunset.exr).
 TEST(SeamTable, DISABLED_RealProbe) {
   const char* env = std::getenv("PROBEBAKE_SEAM_PROBE");
-  const std::string path = env ? env : "/work/shared/probes/courtyard.exr";
+  const std::string path = env ? env : std::string(PROBEBAKE_TEST_DATA) + "/sunset.exr";
   if (!std::filesystem::exists(path)) GTEST_SKIP() << path << " not found";
   const auto t0 = std::chrono::steady_clock::now();
   const Image img = ReadImageFile(path);
