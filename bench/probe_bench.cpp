@@ -32,6 +32,7 @@
 #include "engine/opencl/runtime.h"
 #include "engine/probe.h"
 #include "engine/reference.h"
+#include "phong_bench.h"
 
 namespace {
 
@@ -55,6 +56,8 @@ struct Options {
   unsigned threads = 0;
   bool startup_only = false;
   bool skip_startup = false;
+  bool phong = false;                 // --phong: the Phong family table (phong_bench.h)
+  std::vector<int> phong_faces = {32, 64};
 };
 
 // cmgen's level roughness (Filament tools/cmgen, lodToPerceptualRoughness): level i of L has
@@ -404,11 +407,23 @@ int main(int argc, char** argv) {
       o.startup_only = true;
     else if (s == "--skip-startup")
       o.skip_startup = true;
+    else if (s == "--phong")
+      o.phong = true;
+    else if (s == "--phong-faces") {
+      o.phong_faces.clear();
+      std::string v = next();
+      for (std::size_t p = 0; p < v.size();) {
+        const std::size_t q = v.find(',', p);
+        o.phong_faces.push_back(std::stoi(v.substr(p, q - p)));
+        p = q == std::string::npos ? v.size() : q + 1;
+      }
+    }
     else if (s == "--help" || s == "-h") {
       std::printf(
           "usage: %s PROBE... [--face 256] [--min-size 8] [--runs 5] [--samples 256]\n"
           "       [--cmgen /usr/bin/cmgen | --no-cmgen] [--cmgen-samples 1024,4096]\n"
-          "       [--cache-dir DIR] [--threads N] [--skip-startup]\n",
+          "       [--cache-dir DIR] [--threads N] [--skip-startup]\n"
+          "       [--phong [--phong-faces 32,64]]  (Phong family table, bench/phong_bench.h)\n",
           argv[0]);
       return 0;
     } else
@@ -422,6 +437,7 @@ int main(int argc, char** argv) {
     Executor ex(o.threads);
     rt.BuildAll();
     opencl::WarmUp(rt, ex);
+    if (o.phong) return probebake::bench::PhongBench(o.probes, o.phong_faces, rt, ex);
     std::printf("device %s, driver %s, options \"%s\", %u threads\n", rt.device_name().c_str(),
                 rt.driver_version().c_str(), rt.build_options().c_str(), ex.threads());
     if (!o.cmgen.empty() &&

@@ -13,6 +13,9 @@ find_package(OpenSSL REQUIRED)
 find_package(GTest CONFIG REQUIRED)
 find_package(benchmark CONFIG REQUIRED)
 find_package(prometheus-cpp CONFIG REQUIRED)  # prometheus-cpp::core, prometheus-cpp::pull
+# hiredis (libhiredis-dev) ships only a pkg-config file: PkgConfig::hiredis.
+find_package(PkgConfig REQUIRED)
+pkg_check_modules(hiredis REQUIRED IMPORTED_TARGET hiredis)
 
 # Debian's OpenImageIOTargets.cmake names /usr/include/opencv4, which does not exist.
 foreach(target OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util)

@@ -2,6 +2,7 @@
 set(PROTO_FILES ${CMAKE_CURRENT_SOURCE_DIR}/probebake/v1/spec.proto)
 file(GLOB SERVICE_PROTO ${CMAKE_CURRENT_SOURCE_DIR}/probebake/v1/service.proto)
 list(APPEND PROTO_FILES ${SERVICE_PROTO})
+list(APPEND PROTO_FILES ${CMAKE_CURRENT_SOURCE_DIR}/probebake/v1/batch.proto)  # batches (README)
 set(GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${GEN_DIR})
 

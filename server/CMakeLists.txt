@@ -24,13 +24,18 @@ target_link_libraries(probebake_spec PUBLIC probebake_engine probebake_proto pro
 # `probebake validate` runs): beside the spec conversion (protobuf, no gRPC).
 target_sources(probebake_spec PRIVATE service/probe_input.cpp service/validate_command.cpp
   service/cache_command.cpp)
+# The scene section, `probebaked plan` and `probebaked bake --batch` (README, "The scene", "Batches").
+target_sources(probebake_spec PRIVATE service/plan_convert.cpp service/plan_command.cpp
+  service/batch_command.cpp)
+# `probebaked preview` (docs/runtime.md, "Preview").
+target_sources(probebake_spec PRIVATE service/preview_command.cpp)
 
 # probebake_cache: the blob store interface and its stores (memory, disk).
 file(GLOB CACHE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/cache/*.cpp)
 add_library(probebake_cache STATIC ${CACHE_SOURCES})
 target_include_directories(probebake_cache PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(probebake_cache PRIVATE ${PROBEBAKE_WARNINGS})
-target_link_libraries(probebake_cache PUBLIC probebake_engine)
+target_link_libraries(probebake_cache PUBLIC probebake_engine PRIVATE PkgConfig::hiredis)
 
 # probebake_service: the gRPC adapters, the scheduler, metrics, logs, config, daemon helpers.
 add_library(probebake_service STATIC

@@ -19,6 +19,7 @@
 
 #include "cache/disk_blob_store.h"
 #include "cache/memory_blob_store.h"
+#include "cache/redis_tier.h"
 #include "cache/result_cache.h"
 #include "engine/bake.h"
 #include "engine/errors.h"
@@ -38,6 +39,9 @@
 #include "service/serve_config.h"
 #include "service/cache_command.h"
 #include "service/validate_command.h"
+#include "service/batch_command.h"
+#include "service/plan_command.h"
+#include "service/preview_command.h"
 
 #ifndef PROBEBAKE_VERSION
 #define PROBEBAKE_VERSION "0.0.0"
@@ -110,6 +114,28 @@ int Serve(service::ServeConfig config) {
     } else {
       results = std::make_unique<cache::ResultCache>(config.cache_dir, config.cache_max_bytes);
       store = &results->blobs();
+    }
+    // The shared tier (destroyed before `results`, whose counters it uses).
+    std::unique_ptr<cache::RedisTier> shared_tier;
+    if (results && !config.redis.empty()) {
+      // hiredis writes with write(2): a Redis that went away must be an error, not SIGPIPE.
+      ::signal(SIGPIPE, SIG_IGN);
+      cache::RedisTierOptions redis;
+      redis.address = config.redis;
+      redis.max_blob_bytes = config.redis_max_blob_bytes;
+      redis.queue = config.redis_queue;
+      redis.timeout = std::chrono::milliseconds(config.redis_timeout_ms);
+      redis.ttl_seconds = config.redis_ttl_seconds;
+      shared_tier = std::make_unique<cache::RedisTier>(
+          redis, results->counters(),
+          [&logger](bool warning, const std::string& message, const std::string& detail) {
+            if (warning) {
+              logger.Warn(message, {{"detail", detail}});
+            } else {
+              logger.Info(message, {{"detail", detail}});
+            }
+          });
+      results->SetSharedTier(shared_tier.get());
     }
     const fs::path work_dir =
         MakeWorkDir(!config.work_dir.empty()    ? fs::path(config.work_dir)
@@ -229,7 +255,8 @@ int Serve(service::ServeConfig config) {
                             {"bakes", config.max_concurrent_bakes},
                             {"threads_per_bake", threads},
                             {"max_queued_jobs", config.max_queued_jobs},
-                            {"store", config.cache_dir.empty() ? "memory" : config.cache_dir}});
+                            {"store", config.cache_dir.empty() ? "memory" : config.cache_dir},
+                            {"redis", config.redis}});
     if (!config.ready_file.empty()) {
       service::WriteJsonFileAtomic(
           config.ready_file,
@@ -292,9 +319,12 @@ int main(int argc, char** argv) {
 
   service::BakeCommandOptions bake;
   CLI::App* bake_cmd = app.add_subcommand("bake", "Bake one probe in-process (no network)");
-  bake_cmd->add_option("probe", bake.probe, "Probe file (EXR/HDR), or a folder of six faces")
-      ->required();
-  bake_cmd->add_option("--spec", bake.spec, "Job spec (JSON)")->required();
+  // PROBE and --spec are required unless --batch names them all (checked after parsing).
+  bake_cmd->add_option("probe", bake.probe, "Probe file (EXR/HDR), or a folder of six faces");
+  bake_cmd->add_option("--spec", bake.spec, "Job spec (JSON)");
+  service::BatchCommandOptions batch;  // service/batch_command.h
+  bake_cmd->add_option("--batch", batch.batch, "Batch file (JSON): one spec, many probes");
+  bake_cmd->add_flag("--json", batch.json, "With --batch: JSON-lines events on stdout");
   bake_cmd->add_option("--out", bake.out, "Output folder")->required();
   bake_cmd->add_option("--threads", bake.threads, "Worker threads (0 = all cores)");
   bake_cmd->add_option("--max-file-bytes", bake.limits.max_file_bytes, "Largest probe file");
@@ -310,6 +340,25 @@ int main(int argc, char** argv) {
                        "~/.cache/probebake)");
   bake_cmd->add_option("--cache-max-bytes", bake.cache_max_bytes, "Byte cap of the local cache");
   bake_cmd->add_flag("--no-cache", bake.no_cache, "Neither read nor write the result cache");
+  bake_cmd->add_flag("--no-device-cache{false}", bake.device_cache,
+                     "Open the OpenCL device before the cache lookup instead of using the "
+                     "device identity recorded in the cache folder");
+
+  // `preview`: a bake with a preview section (service/preview_command.h); bake's options.
+  service::BakeCommandOptions preview;
+  CLI::App* preview_cmd = app.add_subcommand(
+      "preview", "Bake with preview renders: baked vs brute-force spheres and the error");
+  preview_cmd->add_option("probe", preview.probe, "Probe file (EXR/HDR), or a folder of six faces")
+      ->required();
+  preview_cmd->add_option("--spec", preview.spec,
+                          "Job spec (JSON); \"preview\": {} is added if absent. Default: the "
+                          "preview spec of docs/runtime.md");
+  preview_cmd->add_option("--out", preview.out, "Output folder")->required();
+  preview_cmd->add_option("--threads", preview.threads, "Worker threads (0 = all cores)");
+  preview_cmd->add_flag("--quiet", preview.quiet, "No progress on stderr");
+  preview_cmd->add_option("--cl-device", preview.opencl.device, "OpenCL device (name part or index)");
+  preview_cmd->add_option("--cache", preview.cache_dir, "Cache folder");
+  preview_cmd->add_flag("--no-cache", preview.no_cache, "Neither read nor write the result cache");
 
   service::CacheCommandOptions cache_opts;
   CLI::App* cache_cmd = app.add_subcommand(
@@ -330,6 +379,14 @@ int main(int argc, char** argv) {
                            "Largest probe file");
   validate_cmd->add_option("--max-pixels", validate.limits.max_pixels, "Largest probe in pixels");
 
+  service::PlanCommandOptions plan;  // service/plan_command.h
+  CLI::App* plan_cmd =
+      app.add_subcommand("plan", "What a scene spec would bake (levels, sizes, bytes, time)");
+  plan_cmd->add_option("spec", plan.spec, "Job spec with a scene section (JSON)")->required();
+  plan_cmd->add_option("--probe", plan.probe, "Probe file or folder (for its face size)");
+  plan_cmd->add_flag("--json", plan.json, "The plan as JSON on stdout");
+  plan_cmd->add_flag("--no-opencl", plan.no_opencl, "Estimate times for the CPU reference");
+
   CLI::App* serve_cmd = app.add_subcommand(
       "serve", "Serve probebake.v1.ProbeBake over gRPC (config file keys = flag names with _)");
   std::string config_file;
@@ -342,7 +399,29 @@ int main(int argc, char** argv) {
     const int rc = app.exit(e);
     return rc == 0 ? 0 : service::kExitUsage;
   }
+  if (*bake_cmd && !batch.batch.empty()) {
+    if (!bake.probe.empty() || !bake.spec.empty()) {
+      std::fprintf(stderr, "probebaked bake: --batch names the probes and the spec; give neither "
+                           "PROBE nor --spec with it\n");
+      return service::kExitUsage;
+    }
+    batch.bake = bake;
+    return service::RunBatchCommand(batch);
+  }
+  if (*bake_cmd && (bake.probe.empty() || bake.spec.empty())) {
+    std::fprintf(stderr, "probebaked bake: PROBE and --spec are required (or --batch)\n");
+    return service::kExitUsage;
+  }
+  if (*plan_cmd) return service::RunPlanCommand(plan);
   if (*bake_cmd) return service::RunBakeCommand(bake);
+  if (*preview_cmd) {
+    try {
+      return service::RunPreviewCommand(preview);
+    } catch (const engine::EngineError& e) {
+      std::fprintf(stderr, "probebaked preview: %s\n", e.what());
+      return service::ExitCodeFor(e.code());
+    }
+  }
   if (*validate_cmd) return service::RunValidateCommand(validate);
   if (*cache_cmd) return service::RunCacheCommand(cache_opts);
   if (*serve_cmd) {

@@ -15,6 +15,22 @@ add_dependencies(probebake_unit_tests probebaked)
 include(GoogleTest)
 gtest_discover_tests(probebake_unit_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
 
+# The shader library (client/shaders/) compiled as GLSL and as HLSL by glslangValidator
+# (Debian: glslang-tools); a test fragment shader calls every function.
+find_program(PROBEBAKE_GLSLANG glslangValidator)
+if(PROBEBAKE_GLSLANG)
+  set(shader_test_dir ${PROJECT_SOURCE_DIR}/client/shaders/test)
+  add_test(NAME shaders_glsl COMMAND ${PROBEBAKE_GLSLANG} -V ${shader_test_dir}/all_functions.frag
+           -o ${CMAKE_CURRENT_BINARY_DIR}/all_functions_glsl.spv)
+  add_test(NAME shaders_hlsl COMMAND ${PROBEBAKE_GLSLANG} -D -V -e main -S frag
+           ${shader_test_dir}/all_functions.hlsl -o ${CMAKE_CURRENT_BINARY_DIR}/all_functions_hlsl.spv)
+  set_tests_properties(shaders_glsl shaders_hlsl PROPERTIES LABELS unit)
+else()
+  message(WARNING "glslangValidator not found (Debian: glslang-tools): shader compile tests skipped")
+endif()
+
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
 endif()
+# The Blender add-on in headless Blender (tests/blender/test_addon.py).
+add_subdirectory(blender)

@@ -259,6 +259,81 @@ int RunBake(const CommonOptions& common, const BakeOptions& options, InterruptWa
   return Conclude(*stub, r, common, options.out);
 }
 
+BakeOutcome BakeWithSpec(const CommonOptions& common, const BakeOptions& options,
+                         const v1::BakeSpec& spec, InterruptWatcher& interrupt) {
+  BakeOutcome outcome;
+  const auto fail = [&outcome](const grpc::Status& s) {
+    outcome.code_name = std::string(CodeName(s.error_code()));
+    outcome.message = s.error_message();
+    outcome.exit_code = Report(s);
+    return outcome;
+  };
+  v1::BakeRequest request;
+  *request.mutable_spec() = spec;
+  std::vector<LocalBlob> blobs;
+  try {
+    CheckOutputFolder(options.out);
+    for (const std::string& f : ProbeFiles(options.probe)) blobs.push_back(ReadLocalBlob(f));
+  } catch (const IoError& e) {
+    std::fprintf(stderr, "probebake: error [io]: %s\n", e.what());
+    outcome.code_name = "io";
+    outcome.message = e.what();
+    outcome.exit_code = fs::exists(options.probe) ? kExitIo : kExitBadInput;
+    return outcome;
+  }
+  if (blobs.size() == 1) {
+    *request.mutable_probe() = blobs[0].digest;
+  } else {
+    for (const LocalBlob& b : blobs) *request.add_faces() = b.digest;
+  }
+  request.set_probe_name(fs::path(options.probe).filename().string().substr(0, 256));
+  std::vector<const LocalBlob*> pointers;
+  for (const LocalBlob& b : blobs) pointers.push_back(&b);
+  std::shared_ptr<grpc::Channel> channel;
+  try {
+    channel = Connect(ResolveServer(common.server), !common.quiet && !common.json);
+  } catch (const ConnectError& e) {
+    return fail(grpc::Status(grpc::StatusCode::UNAVAILABLE, e.what()));
+  }
+  auto stub = v1::ProbeBake::NewStub(channel);
+  EventPrinter printer(EventPrinter::ChooseMode(common.json, common.quiet));
+  const auto deadline = Deadline(options.timeout_seconds);
+  StreamResult r;
+  for (int attempt = 0; attempt < 2; ++attempt) {
+    if (grpc::Status s = UploadMissing(*stub, pointers, nullptr); !s.ok()) return fail(s);
+    grpc::ClientContext context;
+    if (deadline) context.set_deadline(*deadline);
+    interrupt.Arm([&context] { context.TryCancel(); });
+    auto reader = stub->Bake(&context, request);
+    r = ReadEvents(*reader, printer);
+    interrupt.Disarm();
+    if (!(r.status.error_code() == grpc::StatusCode::FAILED_PRECONDITION && r.job_id.empty()))
+      break;
+  }
+  ReattachIfLost(*stub, r, printer, deadline, interrupt);
+  if (interrupt.interrupted()) {
+    outcome.code_name = "CANCELLED";
+    outcome.message = "interrupted";
+    outcome.exit_code = CancelAfterInterrupt(*stub, r);
+    return outcome;
+  }
+  if (r.done && r.status.ok()) {
+    outcome.key = r.done->key();
+    outcome.cache_hit = r.done->cache_hit();
+    outcome.exit_code = WriteOutputs(*stub, *r.done, options.out);
+    if (outcome.exit_code != kExitOk) {
+      outcome.code_name = "io";
+      outcome.message = options.out + ": the outputs could not be written";
+    }
+    return outcome;
+  }
+  if (r.failed) {
+    return fail(grpc::Status(static_cast<grpc::StatusCode>(r.failed->code()), r.failed->message()));
+  }
+  if (r.status.ok()) return fail(grpc::Status(grpc::StatusCode::INTERNAL, "the stream ended without a result"));
+  return fail(r.status);
+}
+
 int RunFetch(const CommonOptions& common, const std::string& job_id, const std::string& out,
              InterruptWatcher& interrupt) {
   try {

@@ -5,6 +5,7 @@
 #include <string>
 
 #include "cli/interrupt.h"
+#include "probebake/v1/spec.pb.h"
 
 namespace probebake::cli {
 
@@ -22,6 +23,18 @@ struct BakeOptions {
 };
 
 int RunBake(const CommonOptions& common, const BakeOptions& options, InterruptWatcher& interrupt);
+
+// One Bake RPC of `spec` (already parsed) for a batch entry (cli/batch.cpp): what happened, for
+// the batch report. `options.spec` is not read. Progress goes to the event printer as for bake.
+struct BakeOutcome {
+  int exit_code = 0;
+  std::string key;
+  bool cache_hit = false;
+  std::string code_name;  // gRPC status name on failure
+  std::string message;    // the failure's message
+};
+BakeOutcome BakeWithSpec(const CommonOptions& common, const BakeOptions& options,
+                         const v1::BakeSpec& spec, InterruptWatcher& interrupt);
 // Re-attaches to a job, waits for it to end and writes its outputs to `out`.
 int RunFetch(const CommonOptions& common, const std::string& job_id, const std::string& out,
              InterruptWatcher& interrupt);

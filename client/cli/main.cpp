@@ -2,6 +2,8 @@
 // cancel, fetch, info, validate; exit codes in cli/exit_codes.h.
 #include <CLI/CLI.hpp>
 
+#include "cli/preview.h"
+#include "cli/batch.h"
 #include "cli/commands.h"
 #include "cli/exit_codes.h"
 #include "cli/interrupt.h"
@@ -26,14 +28,30 @@ int main(int argc, char** argv) {
 
   BakeOptions bake;
   CLI::App* bake_cmd = app.add_subcommand("bake", "Bake a probe through the server");
-  bake_cmd->add_option("probe", bake.probe, "Probe file (EXR/HDR), or a folder of six faces")
-      ->required();
-  bake_cmd->add_option("--spec", bake.spec, "Job spec (JSON)")->required();
+  // PROBE and --spec are required unless --batch names them (checked after parsing).
+  bake_cmd->add_option("probe", bake.probe, "Probe file (EXR/HDR), or a folder of six faces");
+  bake_cmd->add_option("--spec", bake.spec, "Job spec (JSON)");
+  std::string batch_file;  // cli/batch.h
+  bake_cmd->add_option("--batch", batch_file,
+                       "Batch file (JSON): one spec, many probes; DIR/<name>/ and DIR/batch.json");
   bake_cmd->add_option("--out", bake.out, "Output folder (written atomically)")->required();
   bake_cmd->add_option("--timeout", bake.timeout_seconds,
                        "Deadline of the job in seconds (0 = none)");
   bake_cmd->add_flag("--quiet", common.quiet, "No progress on stderr");
   add_common(bake_cmd);
+
+  BakeOptions preview;  // cli/preview.h
+  CLI::App* preview_cmd = app.add_subcommand(
+      "preview", "Bake with preview renders: baked vs brute-force spheres and the error");
+  preview_cmd->add_option("probe", preview.probe, "Probe file (EXR/HDR), or a folder of six faces")
+      ->required();
+  preview_cmd->add_option("--spec", preview.spec,
+                          "Job spec (JSON); \"preview\": {} is added if absent (default: "
+                          "docs/runtime.md's preview spec)");
+  preview_cmd->add_option("--out", preview.out, "Output folder (written atomically)")->required();
+  preview_cmd->add_option("--timeout", preview.timeout_seconds, "Seconds before the job is cancelled");
+  preview_cmd->add_flag("--quiet", common.quiet, "No progress on stderr");
+  add_common(preview_cmd);
 
   std::string job_id;
   CLI::App* status_cmd = app.add_subcommand("status", "A job's state, or the server's load");
@@ -62,6 +80,13 @@ int main(int argc, char** argv) {
   validate_cmd->add_option("--spec", validate_spec, "Job spec (JSON)")->required();
   validate_cmd->add_flag("--json", common.json, "A JSON report on stdout");
 
+  std::string plan_spec, plan_probe;
+  CLI::App* plan_cmd =
+      app.add_subcommand("plan", "What a scene spec would bake (levels, sizes, bytes, time)");
+  plan_cmd->add_option("spec", plan_spec, "Job spec with a scene section (JSON)")->required();
+  plan_cmd->add_option("--probe", plan_probe, "Probe file or folder (for its face size)");
+  plan_cmd->add_flag("--json", common.json, "The plan as JSON on stdout");
+
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -69,7 +94,21 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : kExitUsage;
   }
   try {
+    if (*bake_cmd && !batch_file.empty()) {
+      if (!bake.probe.empty() || !bake.spec.empty()) {
+        std::fprintf(stderr, "probebake bake: --batch names the probes and the spec; give neither "
+                             "PROBE nor --spec with it\n");
+        return kExitUsage;
+      }
+      return RunBatch(common, batch_file, bake.out, bake.timeout_seconds, interrupt);
+    }
+    if (*bake_cmd && (bake.probe.empty() || bake.spec.empty())) {
+      std::fprintf(stderr, "probebake bake: PROBE and --spec are required (or --batch)\n");
+      return kExitUsage;
+    }
+    if (*plan_cmd) return RunPlan(common, plan_spec, plan_probe);
     if (*bake_cmd) return RunBake(common, bake, interrupt);
+    if (*preview_cmd) return RunPreview(common, preview, interrupt);
     if (*status_cmd) return RunStatus(common, job_id);
     if (*cancel_cmd) return RunCancel(common, job_id);
     if (*fetch_cmd) return RunFetch(common, job_id, fetch_out, interrupt);

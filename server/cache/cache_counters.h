@@ -15,6 +15,13 @@ struct CacheCounters {
   std::atomic<std::uint64_t> nondeterministic{0};  // a second put of a key with other outputs
   std::atomic<std::uint64_t> store_errors{0};      // results that could not be stored
   std::atomic<std::uint64_t> shared_errors{0};     // shared-tier (Redis) failures
+  // The shared tier (cache/redis_tier.h): results served from it (also counted in `hits`),
+  // results written to it, results dropped (write queue full, or the tier off), and results kept
+  // local because a blob exceeds its size limit.
+  std::atomic<std::uint64_t> shared_hits{0};
+  std::atomic<std::uint64_t> shared_stored{0};
+  std::atomic<std::uint64_t> shared_dropped{0};
+  std::atomic<std::uint64_t> shared_skipped{0};
 };
 
 }  // namespace probebake::cache

@@ -7,6 +7,7 @@
 #include <cstdlib>
 #include <fstream>
 
+#include "cache/tiered_cache.h"
 #include "engine/errors.h"
 
 namespace probebake::cache {
@@ -20,6 +21,7 @@ ResultCache::ResultCache(const std::string& dir, std::int64_t max_bytes)
 std::optional<std::vector<CachedFile>> ResultCache::Lookup(const std::string& key) {
   const std::optional<ActionEntry> entry = actions_.Get(key);
   if (!entry) {
+    if (auto shared = LookupShared(key)) return shared;
     counters_.misses.fetch_add(1);
     return std::nullopt;
   }
@@ -29,6 +31,7 @@ std::optional<std::vector<CachedFile>> ResultCache::Lookup(const std::string& ke
     if (!bytes) {
       // Evicted or corrupt: the entry cannot be served any more.
       actions_.Remove(key);
+      if (auto shared = LookupShared(key)) return shared;
       counters_.misses.fetch_add(1);
       return std::nullopt;
     }
@@ -38,7 +41,30 @@ std::optional<std::vector<CachedFile>> ResultCache::Lookup(const std::string& ke
   return files;
 }
 
+std::optional<std::vector<CachedFile>> ResultCache::LookupShared(const std::string& key) {
+  if (shared_ == nullptr) return std::nullopt;
+  std::optional<std::vector<CachedFile>> files = shared_->Fetch(key);
+  if (!files) return std::nullopt;
+  // Read-through: the next lookup is local. Not offered back to the shared tier, which has it.
+  try {
+    StoreLocal(key, *files);
+  } catch (const engine::EngineError&) {
+    // Counted in store_errors; the verified result is still served.
+  }
+  counters_.shared_hits.fetch_add(1);
+  counters_.hits.fetch_add(1);
+  return files;
+}
+
 PutOutcome ResultCache::Store(const std::string& key, const std::vector<CachedFile>& files) {
+  const PutOutcome outcome = StoreLocal(key, files);
+  // Write-behind: only a result new here (a rebake of a present key, or of a nondeterministic
+  // one, is not written again).
+  if (shared_ != nullptr && outcome == PutOutcome::kStored) shared_->Offer(key, files);
+  return outcome;
+}
+
+PutOutcome ResultCache::StoreLocal(const std::string& key, const std::vector<CachedFile>& files) {
   std::int64_t total = 0;
   for (const CachedFile& f : files) total += f.digest.size_bytes;
   if (disk_.max_bytes() > 0 && total > disk_.max_bytes()) {
@@ -83,7 +109,11 @@ ResultCache::~ResultCache() {
       {"corrupt", counters_.corrupt.load()},
       {"nondeterministic", counters_.nondeterministic.load()},
       {"store_errors", counters_.store_errors.load()},
-      {"shared_errors", counters_.shared_errors.load()}};
+      {"shared_errors", counters_.shared_errors.load()},
+      {"shared_hits", counters_.shared_hits.load()},
+      {"shared_stored", counters_.shared_stored.load()},
+      {"shared_dropped", counters_.shared_dropped.load()},
+      {"shared_skipped", counters_.shared_skipped.load()}};
   bool any = false;
   for (const auto& [name, v] : mine) any |= v != 0;
   if (!any) return;

@@ -21,6 +21,8 @@
 
 namespace probebake::cache {
 
+class SharedTier;  // cache/tiered_cache.h
+
 struct CachedFile {
   std::string path;
   BlobDigest digest;
@@ -44,6 +46,10 @@ class ResultCache {
   // Throws EngineError (kLimitExceeded for a result larger than the cap, kIo).
   PutOutcome Store(const std::string& key, const std::vector<CachedFile>& files);
 
+  // Adds a shared tier (not owned; null: none): Lookup reads through it on a local miss and
+  // copies what it finds into the local tier; Store offers newly stored results to it.
+  void SetSharedTier(SharedTier* tier) { shared_ = tier; }
+
   // The verified blob store (for the daemon's uploads and downloads).
   BlobStore& blobs() { return verified_; }
   DiskBlobStore& disk_blobs() { return disk_; }
@@ -56,6 +62,11 @@ class ResultCache {
   DiskBlobStore disk_;
   VerifyingBlobStore verified_;
   DiskActionCache actions_;
+  SharedTier* shared_ = nullptr;
+
+  // A local miss: the shared tier's verified result, stored locally (best effort), or nullopt.
+  std::optional<std::vector<CachedFile>> LookupShared(const std::string& key);
+  PutOutcome StoreLocal(const std::string& key, const std::vector<CachedFile>& files);
 };
 
 // Counts of every process that used the cache folder (hits, misses, evictions, corrupt,

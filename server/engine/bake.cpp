@@ -4,11 +4,14 @@
 #include <cstdio>
 #include <fstream>
 
+#include "engine/containers/containers.h"
 #include "engine/digest.h"
 #include "engine/errors.h"
 #include "engine/image.h"
 #include "engine/opencl/filters.h"
 #include "engine/opencl/runtime.h"
+#include "engine/plan_bake.h"
+#include "engine/phong_bake.h"
 #include "engine/reference.h"
 
 namespace probebake::engine {
@@ -81,12 +84,13 @@ std::string CanonicalKeyText(const Job& job, const std::string& probe_digest,
   if (job.specular) {
     const SpecularJob& s = *job.specular;
     Profile profile = s.profile;
-    if (profile == Profile::kDefault)
-      profile = opencl && s.lobe == Lobe::kGgx ? Profile::kHierarchical : Profile::kReference;
+    if (profile == Profile::kDefault) profile = DefaultSpecularProfile(s.lobe, opencl);
     line("specular.lobe", std::string(LobeName(s.lobe)));
     line("specular.profile", std::string(ProfileName(profile)));
     line("specular.edge_fixup", std::string(EdgeFixupName(s.edge_fixup)));
     line("specular.size", size_or_auto(s.size));
+    if (profile == Profile::kPhong || profile == Profile::kBentPhong)
+      line("specular.cutoff_epsilon", Num(s.cutoff_epsilon.value_or(kDefaultPhongCutoffEpsilon)));
     line("specular.level_count", std::to_string(s.levels.size()));
     for (std::size_t i = 0; i < s.levels.size(); ++i) {
       const SpecularLevelJob& l = s.levels[i];
@@ -99,6 +103,9 @@ std::string CanonicalKeyText(const Job& job, const std::string& probe_digest,
       }
     }
   }
+  t += OutputsKeyText(job.outputs);  // containers/containers.h
+  if (job.preview) t += PreviewKeyText(*job.preview);  // engine/preview_job.h
+  if (job.scene) AppendSceneKeyText(*job.scene, t);  // engine/plan.h
   return t;
 }
 
@@ -188,6 +195,7 @@ ErrorEstimate StaticEstimate(const char* metric, double bound, const char* again
 }  // namespace
 
 BakeResult Bake(const Probe& probe, Job job, EngineContext& context, JobControl& control) {
+  if (job.scene) return BakeScene(probe, std::move(job), context, control);  // engine/plan_bake.h
   Executor& executor = context.executor;
   const EngineIdentity& identity = context.identity;
   // The key encodes the job as requested (before the probe's defaults are filled in), so a cache
@@ -291,7 +299,14 @@ BakeResult Bake(const Probe& probe, Job job, EngineContext& context, JobControl&
       SpecularLevelResult lr;
       lr.kernel = level.kernel;
       const ReferenceLobe lobe = LobeForLevel(level.kernel);
-      if (level.kernel.type == LevelKernel::Type::kMirror) {
+      if (HandlesSpecularLevel(*job.specular)) {  // phong_bake.h
+        const LevelFilterContext lc{probe.cube, reference ? &source : nullptr,
+                                    device ? &*device : nullptr, executor, control, stage, stages,
+                                    i};
+        LevelFilterResult fr = FilterSpecularLevel(*job.specular, level, lc);
+        lr.cube = std::move(fr.cube);
+        lr.error_estimate = std::move(fr.error_estimate);
+      } else if (level.kernel.type == LevelKernel::Type::kMirror) {
         lr.cube = MirrorLevel(probe.cube, *level.size, i);
       } else if (job.specular->profile == Profile::kHierarchical) {
         lr.cube = opencl::GgxGather(*device, level.kernel.alpha, *level.size, cl.ggx, control);
@@ -314,6 +329,7 @@ BakeResult Bake(const Probe& probe, Job job, EngineContext& context, JobControl&
   }
   if (estimate_ms > 0.0) result.timings_ms["error_estimate"] = estimate_ms;
   control.Check();
+  if (job.preview) RenderBakePreview(probe, job, result, context, control);  // engine/preview.h
   result.job = std::move(job);
   return result;
 }
@@ -322,8 +338,13 @@ namespace {
 
 nlohmann::json KernelJson(const LevelKernel& k) {
   switch (k.type) {
-    case LevelKernel::Type::kMirror:
-      return {{"type", "mirror"}, {"alpha", 0.0}, {"roughness", 0.0}};
+    case LevelKernel::Type::kMirror: {
+      nlohmann::json j = {{"type", "mirror"}, {"alpha", 0.0}, {"roughness", 0.0}};
+      // A Phong-family level turned into the source by the mirror rule keeps what was asked.
+      if (k.exponent > 0.0) j["exponent"] = k.exponent;
+      if (k.shininess) j["shininess"] = *k.shininess;
+      return j;
+    }
     case LevelKernel::Type::kGgx:
       return {{"type", "ggx"}, {"alpha", k.alpha}, {"roughness", k.roughness}};
     case LevelKernel::Type::kPhong: {
@@ -408,9 +429,13 @@ nlohmann::json WriteBakeOutputs(const BakeResult& result, const std::string& dir
                      {"profile", ProfileName(job.specular->profile)},
                      {"edge_fixup", EdgeFixupName(job.specular->edge_fixup)},
                      {"levels", levels}};
+    m["specular"]["lod"] = SpecularLodManifest(*job.specular, result.specular);  // phong_bake.h
   }
+  if (job.outputs) m["containers"] = WriteContainers(result, dir);  // containers/containers.h
+  if (result.preview) m["preview"] = WritePreviewOutputs(*result.preview, dir);  // preview.h
   if (job.pixel == PixelType::kHalf) m["half_clamped"] = half_clamped;
   m["timings_ms"] = result.timings_ms;
+  if (result.scene) WriteSceneOutputs(result, dir, m);  // engine/plan_bake.h
   const std::string path = dir + "/manifest.json";
   std::ofstream out(path);
   out << m.dump(2) << "\n";

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <map>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -12,6 +13,7 @@
 #include "engine/cubemap.h"
 #include "engine/executor.h"
 #include "engine/job.h"
+#include "engine/preview.h"
 #include "engine/probe.h"
 #include "engine/sh.h"
 
@@ -20,8 +22,9 @@ namespace probebake::engine {
 namespace opencl {
 class Runtime;
 }
+struct SceneBakeExtras;  // engine/plan_bake.h
 
-inline constexpr const char* kEngineVersion = "0.1.0";
+inline constexpr const char* kEngineVersion = "0.2.0";
 
 // What besides the job decides the output bytes (all of it goes into the cache key).
 struct EngineIdentity {
@@ -66,6 +69,8 @@ struct BakeResult {
   std::vector<SpecularLevelResult> specular;
   std::map<std::string, double> timings_ms;
   std::string key;
+  std::shared_ptr<const SceneBakeExtras> scene;  // set for a scene job (engine/plan_bake.h)
+  std::optional<PreviewResult> preview;  // set when the job has a preview (engine/preview.h)
 };
 
 // Everything a bake runs on, created once per process by the composition root and passed in.

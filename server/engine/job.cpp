@@ -4,6 +4,8 @@
 #include <cmath>
 
 #include "engine/errors.h"
+#include "engine/preview.h"
+#include "engine/shininess.h"
 
 namespace probebake::engine {
 
@@ -32,6 +34,10 @@ std::string_view ProfileName(Profile v) {
     case Profile::kReference: return "reference";
     case Profile::kHierarchical: return "hierarchical";
     case Profile::kBruteForce: return "brute_force";
+    case Profile::kPhong: return "phong";
+    case Profile::kBentPhong: return "bent_phong";
+    case Profile::kBox: return "box";
+    case Profile::kGaussian: return "gaussian";
   }
   return "?";
 }
@@ -58,7 +64,7 @@ std::string_view SanitizePolicyName(SanitizePolicy v) {
   return v == SanitizePolicy::kStrict ? "strict" : "clamp";
 }
 
-double BlinnToPhongExponent(double shininess) { return shininess / 4.0; }
+double BlinnToPhongExponent(double shininess) { return FittedPhongExponentForBlinn(shininess); }
 
 double GgxEquivalentPhongExponent(double alpha) {
   const double a2 = std::max(alpha * alpha, 1e-12);
@@ -72,7 +78,30 @@ int LevelSizeForExponent(double p, int max_size) {
   return std::clamp(size, 1, max_size);
 }
 
-bool NeedsOpenCl(Profile p) { return p == Profile::kHierarchical || p == Profile::kBruteForce; }
+bool NeedsOpenCl(Profile p) {
+  return p == Profile::kHierarchical || p == Profile::kBruteForce || p == Profile::kPhong ||
+         p == Profile::kBentPhong;
+}
+
+bool IsPhongFamily(Profile p) {
+  return p == Profile::kPhong || p == Profile::kBentPhong || p == Profile::kBox ||
+         p == Profile::kGaussian;
+}
+
+Profile DefaultSpecularProfile(Lobe lobe, bool opencl) {
+  if (!opencl) return Profile::kReference;
+  return lobe == Lobe::kGgx ? Profile::kHierarchical : Profile::kPhong;
+}
+
+bool PhongLevelIsMirror(double exponent, int top_size) {
+  return exponent > static_cast<double>(top_size) * static_cast<double>(top_size);
+}
+
+int BoxLevelSizeForExponent(double p, int max_size) {
+  const double want = std::round(0.5 * std::log2(std::max(p, 1.0)));
+  const int e = static_cast<int>(std::clamp(want, 0.0, 30.0));
+  return std::clamp(1 << e, 1, max_size);
+}
 
 namespace {
 
@@ -88,17 +117,43 @@ void RequireDevice(Profile p, bool opencl, const char* field) {
 
 void Resolve(Job& job, int probe_face_size, bool opencl) {
   if (!job.input.face_size) job.input.face_size = probe_face_size;
+  CheckPreviewJob(job, opencl);  // engine/preview.h
   if (job.irradiance) {
     if (job.irradiance->profile == Profile::kDefault) {
       job.irradiance->profile = opencl ? Profile::kHierarchical : Profile::kReference;
+    }
+    if (IsPhongFamily(job.irradiance->profile)) {
+      throw EngineError(ErrorCode::kInvalidSpec,
+                        "irradiance.profile: \"" +
+                            std::string(ProfileName(job.irradiance->profile)) +
+                            "\" is a specular Phong profile (use reference, hierarchical or "
+                            "brute_force)");
     }
     RequireDevice(job.irradiance->profile, opencl, "irradiance.profile");
   }
   if (job.sh && !job.sh->window_width) job.sh->window_width = job.sh->order;
   if (!job.specular) return;
   SpecularJob& spec = *job.specular;
-  if (spec.profile == Profile::kDefault) {
-    spec.profile = opencl && spec.lobe == Lobe::kGgx ? Profile::kHierarchical : Profile::kReference;
+  if (spec.profile == Profile::kDefault) spec.profile = DefaultSpecularProfile(spec.lobe, opencl);
+  if (IsPhongFamily(spec.profile) && spec.lobe == Lobe::kGgx) {
+    throw EngineError(ErrorCode::kInvalidSpec,
+                      "specular.profile: \"" + std::string(ProfileName(spec.profile)) +
+                          "\" filters the phong and blinn lobes only (lobe is \"ggx\")");
+  }
+  if ((spec.profile == Profile::kBox || spec.profile == Profile::kGaussian) &&
+      (spec.edge_fixup == EdgeFixup::kBent || spec.edge_fixup == EdgeFixup::kWarp)) {
+    throw EngineError(ErrorCode::kInvalidSpec,
+                      "specular.edge_fixup: \"" + std::string(EdgeFixupName(spec.edge_fixup)) +
+                          "\" moves the output directions, which \"" +
+                          std::string(ProfileName(spec.profile)) +
+                          "\" cannot follow (use none, blend or blend2 with it)");
+  }
+  if (spec.profile == Profile::kBentPhong &&
+      (spec.edge_fixup == EdgeFixup::kBent || spec.edge_fixup == EdgeFixup::kWarp)) {
+    throw EngineError(ErrorCode::kInvalidSpec,
+                      "specular.edge_fixup: \"" + std::string(EdgeFixupName(spec.edge_fixup)) +
+                          "\" moves the output directions, which \"bent_phong\" already bends "
+                          "(use none, blend or blend2 with it)");
   }
   if (spec.profile == Profile::kHierarchical && spec.lobe != Lobe::kGgx) {
     throw EngineError(ErrorCode::kInvalidSpec,
@@ -106,6 +161,11 @@ void Resolve(Job& job, int probe_face_size, bool opencl) {
                           std::string(LobeName(spec.lobe)) + "\")");
   }
   RequireDevice(spec.profile, opencl, "specular.profile");
+  if (spec.profile == Profile::kPhong || spec.profile == Profile::kBentPhong) {
+    if (!spec.cutoff_epsilon) spec.cutoff_epsilon = kDefaultPhongCutoffEpsilon;
+  } else {
+    spec.cutoff_epsilon.reset();
+  }
   if (!spec.size) spec.size = probe_face_size;
   const int max_size = *spec.size;
   for (std::size_t i = 0; i < spec.levels.size(); ++i) {
@@ -144,7 +204,12 @@ void Resolve(Job& job, int probe_face_size, bool opencl) {
         p_equiv = k.exponent;
         break;
     }
+    const bool fast_phong = IsPhongFamily(spec.profile);
+    if (fast_phong && PhongLevelIsMirror(k.exponent, max_size)) k.type = LevelKernel::Type::kMirror;
     level.kernel = k;
+    if (!level.size && spec.profile == Profile::kBox && k.type == LevelKernel::Type::kPhong) {
+      level.size = BoxLevelSizeForExponent(p_equiv, max_size);
+    }
     if (!level.size) {
       level.size = k.type == LevelKernel::Type::kMirror ? max_size
                                                          : LevelSizeForExponent(p_equiv, max_size);

@@ -10,6 +10,8 @@
 #include <string_view>
 #include <vector>
 
+#include "engine/containers/outputs_job.h"
+#include "engine/preview_job.h"
 #include "engine/sh.h"
 
 namespace probebake::engine {
@@ -22,7 +24,22 @@ enum class Lobe { kGgx, kPhong, kBlinn };
 //   kHierarchical: OpenCL gather over a moment pyramid of the source (engine/opencl/gather_plan.h);
 //                  GGX levels and irradiance; the default for both when an OpenCL device is there.
 //   kBruteForce:   the reference definition in float32 on OpenCL, with compensated sums.
-enum class Profile { kDefault, kReference, kHierarchical, kBruteForce };
+// The Phong family (lobes phong and blinn; docs/phong.md, engine/phong_bake.h):
+//   kPhong:        OpenCL gather of the spherical Phong kernel over the moment pyramid, across
+//                  faces, with an angular cutoff; the default for phong / blinn with a device.
+//   kBentPhong:    kPhong evaluated at bent output directions (the talk's bent Phong kernel).
+//   kBox:          solid-angle box reduction of the source to the level size (the talk's box chain).
+//   kGaussian:     per-face separable 2D Gaussian blur, clamped at face edges (seams and all).
+enum class Profile {
+  kDefault,
+  kReference,
+  kHierarchical,
+  kBruteForce,
+  kPhong,
+  kBentPhong,
+  kBox,
+  kGaussian
+};
 enum class EdgeFixup { kNone, kBlend, kBlend2, kBent, kWarp };
 enum class PixelType { kFloat, kHalf };
 
@@ -84,6 +101,34 @@ struct SpecularJob {
   Profile profile = Profile::kDefault;
   EdgeFixup edge_fixup = EdgeFixup::kNone;
   std::vector<SpecularLevelJob> levels;
+  // Angular cutoff tolerance of the phong / bent_phong profiles (engine/phong_bake.h): source
+  // regions where every output's kernel is below epsilon times its peak are left out. Default
+  // kDefaultPhongCutoffEpsilon.
+  std::optional<double> cutoff_epsilon;
+};
+
+inline constexpr double kDefaultPhongCutoffEpsilon = 1e-6;
+
+// A scene description (README, "The scene"): what will sample the probe. The planner
+// (engine/plan.h) turns it into the irradiance / SH / specular outputs; a job with a scene has
+// none of those itself.
+enum class SceneDiffuse { kNone, kSh, kIrradiance };
+struct SceneMaterial {
+  std::string name;
+  Lobe lobe = Lobe::kGgx;
+  std::vector<double> values;            // roughness (ggx), exponent (phong), shininess (blinn)
+  std::optional<double> range_min;       // a range of the same parameter, both ends inclusive
+  std::optional<double> range_max;
+  bool mirror = false;                   // needs the mirror reflection (the source itself)
+};
+struct SceneJob {
+  std::vector<SceneMaterial> materials;
+  SceneDiffuse diffuse = SceneDiffuse::kSh;
+  int sh_order = kDefaultShOrder;
+  bool seamless = true;
+  double error_budget = 0.01;                        // relative RMS per level
+  std::optional<std::int64_t> memory_budget_bytes;   // texel bytes of everything planned
+  Profile profile = Profile::kDefault;               // for every planned output
 };
 
 struct Job {
@@ -92,10 +137,13 @@ struct Job {
   std::optional<ShJob> sh;
   std::optional<SpecularJob> specular;
   PixelType pixel = PixelType::kFloat;
+  std::optional<OutputsJob> outputs;  // container files beside the EXR files (absent: none)
+  std::optional<SceneJob> scene;  // set: irradiance, sh and specular are derived by the planner
+  std::optional<PreviewJob> preview;  // preview renders and shading error (engine/preview.h)
 };
 
-// Blinn-Phong shininess -> Phong exponent (README, "Blinn shininess"): p = s / 4, the
-// small-angle match of cos^s(theta/2) and cos^p(theta) at normal incidence.
+// Blinn-Phong shininess -> Phong exponent: the fitted L2 match of the two normalised lobes at
+// normal incidence (shininess.h FittedPhongExponentForBlinn; s / p -> 4 for large s, 9.8 at s = 1).
 double BlinnToPhongExponent(double shininess);
 
 // The equivalent Phong exponent of a GGX lobe of alpha (for level sizes only):
@@ -110,9 +158,26 @@ int LevelSizeForExponent(double p, int max_size);
 // True for the profiles that run on OpenCL.
 bool NeedsOpenCl(Profile p);
 
+// True for the profiles that filter the Phong lobe only (phong, bent_phong, box, gaussian).
+bool IsPhongFamily(Profile p);
+
+// The profile an empty `specular.profile` resolves to: hierarchical (ggx) or phong (phong,
+// blinn) with an OpenCL device, reference without one.
+Profile DefaultSpecularProfile(Lobe lobe, bool opencl);
+
+// The mirror rule of the fast Phong-family profiles: a level whose lobe standard deviation
+// 1 / sqrt(p) is below half a texel of the top level at the face centre (1 / top_size), i.e.
+// p > top_size^2, is the source itself ("type": "mirror"; docs/phong.md).
+bool PhongLevelIsMirror(double exponent, int top_size);
+
+// The box profile's level size: the box chain holds p_m = N_m^2 (lod.h BoxChainExponents), so
+// N = 2^round(log2 sqrt(p)), clamped to [1, max_size].
+int BoxLevelSizeForExponent(double p, int max_size);
+
 // Fills the defaults that depend on the probe's face size and turns each level into its kernel.
-// Profile defaults: with an OpenCL device (`opencl`), irradiance and GGX levels get kHierarchical;
-// without one, and for Phong/Blinn lobes, kReference. Throws EngineError(kInvalidSpec) naming the
+// Profile defaults: with an OpenCL device (`opencl`), irradiance and GGX levels get kHierarchical,
+// Phong/Blinn levels kPhong; without one, kReference. Phong-family profiles apply the mirror rule
+// (PhongLevelIsMirror) and the box profile its own level sizes. Throws EngineError(kInvalidSpec) naming the
 // field for combinations a spec validator cannot see (a profile that does not support the lobe),
 // EngineError(kDevice) for an OpenCL profile asked for where there is no OpenCL device.
 void Resolve(Job& job, int probe_face_size, bool opencl = true);

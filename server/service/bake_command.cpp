@@ -12,6 +12,7 @@
 #include <sstream>
 
 #include "cache/cache_key.h"
+#include "cache/device_identity_cache.h"
 #include "cache/result_cache.h"
 #include "engine/bake.h"
 #include "engine/errors.h"
@@ -125,39 +126,62 @@ int RunBakeCommand(const BakeCommandOptions& options) {
     } else {
       inputs.push_back(engine::ReadFileBytes(options.probe, options.limits));
     }
+    std::vector<std::span<const std::byte>> spans(inputs.begin(), inputs.end());
+    const std::string cache_dir =
+        options.cache_dir.empty() ? cache::DefaultCacheDir() : options.cache_dir;
+    std::unique_ptr<cache::ResultCache> results;
+    if (!options.no_cache)
+      results = std::make_unique<cache::ResultCache>(cache_dir, options.cache_max_bytes);
+    // A hit is served from the outputs alone: publish them, print the manifest path.
+    const auto serve_hit = [&](const std::string& hit_key,
+                               const std::vector<cache::CachedFile>& files) {
+      engine::PublishOutputDir(options.out, [&](const std::string& tmp) {
+        for (const cache::CachedFile& f : files) WriteBytes(fs::path(tmp) / f.path, *f.bytes);
+      });
+      // From reading the spec to the published folder (process start-up not included).
+      if (!options.quiet)
+        std::fprintf(stderr, "probebaked: cache hit %s (%.1f ms)\n", hit_key.c_str(), ms());
+      std::cout << fs::absolute(options.out).lexically_normal().string() << "/manifest.json\n";
+      return kExitOk;
+    };
+
+    // The device identity (part of the key) as recorded for this environment: a hit then never
+    // opens OpenCL (cache/device_identity_cache.h). A miss opens the device below and keys the
+    // result with the identity it reports.
+    const engine::opencl::RuntimeConfig cl_config = engine::opencl::WithEnvironment(options.opencl);
+    std::string fingerprint;
+    std::string key;
+    if (results && !options.no_opencl && options.device_cache) {
+      fingerprint = cache::DeviceFingerprint(cl_config);
+      if (const auto identity = cache::RecordedIdentity(cache_dir, fingerprint)) {
+        key = cache::ResultKey(job, spans, *identity);
+        if (const auto hit = results->Lookup(key)) return serve_hit(key, *hit);
+      }
+    }
+
     engine::Executor executor(options.threads);
     StderrProgress control(options.quiet);
     std::unique_ptr<engine::opencl::Runtime> opencl;
     if (!options.no_opencl) {
-      const engine::opencl::RuntimeConfig config = engine::opencl::WithEnvironment(options.opencl);
       try {
-        opencl = std::make_unique<engine::opencl::Runtime>(config);
+        opencl = std::make_unique<engine::opencl::Runtime>(cl_config);
       } catch (const EngineError& e) {
         // A device that was asked for by name must exist; with none asked for, run on the CPU.
-        if (!config.platform.empty() || !config.device.empty()) throw;
+        if (!cl_config.platform.empty() || !cl_config.device.empty()) throw;
         std::fprintf(stderr, "probebaked: no OpenCL device, baking with the CPU reference: %s\n",
                      e.what());
       }
     }
     engine::EngineContext context = MakeEngineContext(executor, opencl.get());
+    if (opencl && !fingerprint.empty())
+      cache::RecordIdentity(cache_dir, fingerprint, context.identity);
 
-    std::unique_ptr<cache::ResultCache> results;
-    std::string key;
-    if (!options.no_cache) {
-      results = std::make_unique<cache::ResultCache>(
-          options.cache_dir.empty() ? cache::DefaultCacheDir() : options.cache_dir,
-          options.cache_max_bytes);
-      std::vector<std::span<const std::byte>> spans(inputs.begin(), inputs.end());
-      key = cache::ResultKey(job, spans, context.identity);
-      if (const auto hit = results->Lookup(key)) {
-        engine::PublishOutputDir(options.out, [&](const std::string& tmp) {
-          for (const cache::CachedFile& f : *hit) WriteBytes(fs::path(tmp) / f.path, *f.bytes);
-        });
-        // From reading the spec to the published folder (process start-up not included).
-        if (!options.quiet)
-          std::fprintf(stderr, "probebaked: cache hit %s (%.1f ms)\n", key.c_str(), ms());
-        std::cout << fs::absolute(options.out).lexically_normal().string() << "/manifest.json\n";
-        return kExitOk;
+    if (results) {
+      const std::string live_key = cache::ResultKey(job, spans, context.identity);
+      // Looked up above already when the recorded identity gave the same key.
+      if (live_key != key) {
+        key = live_key;
+        if (const auto hit = results->Lookup(key)) return serve_hit(key, *hit);
       }
     }
 

@@ -26,6 +26,9 @@ struct BakeCommandOptions {
   std::string cache_dir;
   std::int64_t cache_max_bytes = std::int64_t{4} << 30;  // byte cap of the cached blobs
   bool no_cache = false;
+  // Remember the OpenCL device identity in the cache folder, so a hit skips opening the device
+  // (cache/device_identity_cache.h). false: always open the device first.
+  bool device_cache = true;
 };
 
 // Returns the process exit code; messages go to stderr, the output folder to stdout.

@@ -125,6 +125,7 @@ void BakeJobRunner::Run(Job& job, engine::EngineContext& context) {
       if (auto hit = results_->Lookup(key)) {
         v1::Done done;
         done.set_key(key);
+        done.set_cache_hit(true);
         for (const cache::CachedFile& f : *hit) {
           v1::OutputFile* out = done.add_outputs();
           out->set_path(f.path);

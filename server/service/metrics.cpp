@@ -100,6 +100,16 @@ std::vector<prometheus::MetricFamily> CacheMetrics::Collect() const {
              counters_.store_errors.load()),
       family("probebake_cache_shared_errors_total", "Shared cache tier failures",
              counters_.shared_errors.load()),
+      family("probebake_cache_shared_hits_total", "Results served from the shared cache tier",
+             counters_.shared_hits.load()),
+      family("probebake_cache_shared_stored_total", "Results written to the shared cache tier",
+             counters_.shared_stored.load()),
+      family("probebake_cache_shared_dropped_total",
+             "Results not written to the shared tier (queue full or tier unavailable)",
+             counters_.shared_dropped.load()),
+      family("probebake_cache_shared_skipped_total",
+             "Results kept local because a blob exceeds the shared tier's size limit",
+             counters_.shared_skipped.load()),
   };
 }
 

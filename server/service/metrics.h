@@ -21,6 +21,10 @@
 //   probebake_cache_nondeterministic_total    second bakes of a key with other output bytes
 //   probebake_cache_store_errors_total        results that could not be stored
 //   probebake_cache_shared_errors_total       shared-tier failures
+//   probebake_cache_shared_hits_total         results served from the shared tier (Redis)
+//   probebake_cache_shared_stored_total       results written to the shared tier
+//   probebake_cache_shared_dropped_total      results not written (queue full / tier off)
+//   probebake_cache_shared_skipped_total      results kept local (a blob over redis_max_blob_bytes)
 #pragma once
 
 #include <prometheus/counter.h>

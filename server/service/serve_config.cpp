@@ -42,6 +42,15 @@ void VisitFields(Visitor&& v) {
   v("cl_platform", &ServeConfig::cl_platform, "OpenCL platform (name part or index)");
   v("cl_device", &ServeConfig::cl_device, "OpenCL device (name part or index)");
   v("cl_cache_dir", &ServeConfig::cl_cache_dir, "PoCL kernel cache directory");
+  v("redis", &ServeConfig::redis,
+    "Shared cache tier: Redis at unix:PATH or HOST:PORT (needs cache_dir; default none)");
+  v("redis_max_blob_bytes", &ServeConfig::redis_max_blob_bytes,
+    "Results with a larger blob stay in the local tier");
+  v("redis_queue", &ServeConfig::redis_queue,
+    "Results waiting to be written to Redis (more are dropped and counted)");
+  v("redis_timeout_ms", &ServeConfig::redis_timeout_ms, "Redis connect and command timeout");
+  v("redis_ttl_seconds", &ServeConfig::redis_ttl_seconds,
+    "Expiry of the keys written to Redis (0 = never)");
 }
 
 // "--max-queued-jobs" for "max_queued_jobs"; the cache folder is also --cache (CONVENTIONS.md).
@@ -150,6 +159,20 @@ void CheckConfig(const ServeConfig& c) {
   }
   for (const std::string& a : c.listen) {
     if (a.empty()) Bad(s, "listen", "an empty address");
+  }
+  if (!c.redis.empty()) {
+    if (c.cache_dir.empty()) Bad(s, "redis", "the shared tier needs a local tier: set cache_dir");
+    if (c.redis.rfind("unix:", 0) == 0 ? c.redis.size() == 5
+                                       : c.redis.rfind(':') == std::string::npos) {
+      Bad(s, "redis", "\"" + c.redis + "\" is not unix:PATH or HOST:PORT");
+    }
+  }
+  if (c.redis_max_blob_bytes < 0) Bad(s, "redis_max_blob_bytes", "must not be negative");
+  if (c.redis_queue < 1 || c.redis_queue > 100000) {
+    Bad(s, "redis_queue", std::to_string(c.redis_queue) + " is outside [1, 100000]");
+  }
+  if (c.redis_timeout_ms < 1 || c.redis_timeout_ms > 60000) {
+    Bad(s, "redis_timeout_ms", std::to_string(c.redis_timeout_ms) + " is outside [1, 60000]");
   }
 }
 

@@ -64,6 +64,16 @@ struct ServeConfig {
   std::string cl_platform;
   std::string cl_device;
   std::string cl_cache_dir;
+  // Shared cache tier (README, "Shared tier: Redis"; needs cache_dir): a Redis at "unix:PATH" or
+  // "HOST:PORT" that several daemons read through and write behind; empty = none. Blobs larger
+  // than redis_max_blob_bytes (and the results that hold them) stay local; redis_queue results
+  // may wait to be written (more are dropped and counted); redis_timeout_ms bounds every connect
+  // and command; written keys expire after redis_ttl_seconds (0 = never).
+  std::string redis;
+  std::int64_t redis_max_blob_bytes = std::int64_t{64} << 20;
+  std::uint32_t redis_queue = 64;
+  std::uint32_t redis_timeout_ms = 250;
+  std::uint32_t redis_ttl_seconds = 0;
 };
 
 class ConfigError : public std::runtime_error {

@@ -2,12 +2,14 @@
 
 #include <google/protobuf/util/json_util.h>
 
+#include <algorithm>
 #include <cmath>
 #include <initializer_list>
 #include <sstream>
 #include <utility>
 
 #include "engine/errors.h"
+#include "service/plan_convert.h"
 
 namespace probebake::service {
 
@@ -56,8 +58,69 @@ engine::Profile ParseProfile(const std::string& field, const std::string& v) {
   return Choose<engine::Profile>(field, v,
                                  {{"reference", engine::Profile::kReference},
                                   {"hierarchical", engine::Profile::kHierarchical},
-                                  {"brute_force", engine::Profile::kBruteForce}},
+                                  {"brute_force", engine::Profile::kBruteForce},
+                                  {"phong", engine::Profile::kPhong},
+                                  {"bent_phong", engine::Profile::kBentPhong},
+                                  {"box", engine::Profile::kBox},
+                                  {"gaussian", engine::Profile::kGaussian}},
                                  engine::Profile::kDefault);
+}
+
+// The `outputs` section (README, "Containers"). What a container needs from the rest of the job
+// is checked by CheckOutputsNeeds once the job is complete.
+engine::OutputsJob ParseOutputs(const v1::OutputsSpec& spec) {
+  engine::OutputsJob out;
+  for (int i = 0; i < spec.containers_size(); ++i) {
+    const std::string f = "outputs.containers[" + std::to_string(i) + "]";
+    if (spec.containers(i).empty()) {
+      Fail(f, "empty (one of \"ktx2\", \"dds\", \"exr_mip\", \"gltf\", \"sh_json\")");
+    }
+    const engine::Container c = Choose<engine::Container>(f, spec.containers(i),
+                                                          {{"ktx2", engine::Container::kKtx2},
+                                                           {"dds", engine::Container::kDds},
+                                                           {"exr_mip", engine::Container::kExrMip},
+                                                           {"gltf", engine::Container::kGltf},
+                                                           {"sh_json", engine::Container::kShJson}},
+                                                          engine::Container::kKtx2);
+    if (out.Has(c)) Fail(f, "\"" + spec.containers(i) + "\" is listed twice");
+    out.containers.push_back(c);
+  }
+  std::sort(out.containers.begin(), out.containers.end());
+  out.ktx2_format = Choose<engine::Ktx2Format>(
+      "outputs.ktx2_format", spec.ktx2_format(),
+      {{"rgba16f", engine::Ktx2Format::kRgba16f}, {"rgba32f", engine::Ktx2Format::kRgba32f}},
+      engine::Ktx2Format::kRgba16f);
+  out.dds_format = Choose<engine::Ktx2Format>(
+      "outputs.dds_format", spec.dds_format(),
+      {{"rgba16f", engine::Ktx2Format::kRgba16f}, {"rgba32f", engine::Ktx2Format::kRgba32f}},
+      engine::Ktx2Format::kRgba16f);
+  out.mip_chain = Choose<engine::MipChain>(
+      "outputs.mip_chain", spec.mip_chain(),
+      {{"resample", engine::MipChain::kResample}, {"per_level", engine::MipChain::kPerLevel}},
+      engine::MipChain::kResample);
+  return out;
+}
+
+void CheckOutputsNeeds(const engine::Job& job) {
+  if (!job.outputs) return;
+  for (const engine::Container c : job.outputs->containers) {
+    const std::string f = "outputs.containers: \"" + std::string(engine::ContainerName(c)) + "\"";
+    switch (c) {
+      case engine::Container::kKtx2:
+      case engine::Container::kDds:
+      case engine::Container::kExrMip:
+        if (!job.specular && !job.irradiance) Fail(f, "needs `specular` or `irradiance`");
+        break;
+      case engine::Container::kGltf:
+        if (!job.specular) Fail(f, "needs `specular` (the extension's specular images)");
+        if (!job.sh || job.sh->order < 3)
+          Fail(f, "needs `sh` with order >= 3 (the extension's nine irradiance coefficients)");
+        break;
+      case engine::Container::kShJson:
+        if (!job.sh) Fail(f, "needs `sh`");
+        break;
+    }
+  }
 }
 
 }  // namespace
@@ -147,8 +210,16 @@ engine::Job ToEngineJob(const v1::BakeSpec& spec) {
     if (sp.has_size()) s.size = CheckSize("specular.size", sp.size(), engine::kMaxFaceSize);
     s.profile = ParseProfile("specular.profile", sp.profile());
     s.edge_fixup = Choose<engine::EdgeFixup>("specular.edge_fixup", sp.edge_fixup(),
-                                             {{"none", engine::EdgeFixup::kNone}},
+                                             {{"none", engine::EdgeFixup::kNone},
+                                              {"blend", engine::EdgeFixup::kBlend},
+                                              {"blend2", engine::EdgeFixup::kBlend2},
+                                              {"bent", engine::EdgeFixup::kBent},
+                                              {"warp", engine::EdgeFixup::kWarp}},
                                              engine::EdgeFixup::kNone);
+    if (sp.has_cutoff_epsilon()) {
+      s.cutoff_epsilon =
+          CheckRange("specular.cutoff_epsilon", sp.cutoff_epsilon(), 0, 0.01, true);
+    }
     if (sp.levels_size() < 1 || sp.levels_size() > engine::kMaxSpecularLevels) {
       Fail("specular.levels", std::to_string(sp.levels_size()) + " levels; give 1 to " +
                                   std::to_string(engine::kMaxSpecularLevels));
@@ -179,9 +250,38 @@ engine::Job ToEngineJob(const v1::BakeSpec& spec) {
       "pixel", spec.pixel(),
       {{"float", engine::PixelType::kFloat}, {"half", engine::PixelType::kHalf}},
       engine::PixelType::kFloat);
-  if (!job.irradiance && !job.sh && !job.specular) {
-    Fail("spec", "asks for no output (give at least one of irradiance, sh, specular)");
+  if (spec.has_scene()) {
+    if (job.irradiance || job.sh || job.specular) {
+      Fail("scene", "a spec with \"scene\" gives none of \"irradiance\", \"sh\", \"specular\" "
+                    "(the planner derives them from the scene)");
+    }
+    job.scene = ToSceneJob(spec.scene());  // service/plan_convert.h
   }
+  if (!job.scene && !job.irradiance && !job.sh && !job.specular) {
+    Fail("spec", "asks for no output (give at least one of irradiance, sh, specular, scene)");
+  }
+  if (spec.has_outputs()) job.outputs = ParseOutputs(spec.outputs());
+  if (spec.has_preview()) {
+    const auto& pv = spec.preview();
+    engine::PreviewJob p;
+    if (pv.roughness_size()) p.roughness.assign(pv.roughness().begin(), pv.roughness().end());
+    if (pv.metalness_size()) p.metalness.assign(pv.metalness().begin(), pv.metalness().end());
+    if (pv.base_color_size()) {
+      if (pv.base_color_size() != 3) Fail("preview.base_color", "needs three values (RGB)");
+      for (int c = 0; c < 3; ++c) p.base_color[c] = pv.base_color(c);
+    }
+    if (pv.has_ao_row()) p.ao_row = pv.ao_row();
+    p.ao.assign(pv.ao().begin(), pv.ao().end());
+    if (pv.has_ao_roughness()) p.ao_roughness = pv.ao_roughness();
+    if (pv.has_sphere_size()) p.sphere_size = static_cast<int>(std::min<std::uint32_t>(pv.sphere_size(), 1u << 20));
+    if (pv.has_truth_face_size()) p.truth_face_size = static_cast<int>(std::min<std::uint32_t>(pv.truth_face_size(), 1u << 20));
+    engine::ValidatePreview(p);  // engine/preview_job.h
+    if (!job.specular || job.specular->lobe != engine::Lobe::kGgx || job.specular->levels.empty()) {
+      Fail("preview", "needs a specular section with lobe \"ggx\" and at least one level");
+    }
+    job.preview = std::move(p);
+  }
+  CheckOutputsNeeds(job);
   return job;
 }
 

@@ -124,6 +124,7 @@ DeviceSource::DeviceSource(Runtime& runtime, const CubeMap& source, Executor& ex
 DeviceSource::~DeviceSource() = default;
 const CubeMap& DeviceSource::cube() const { return impl_->cube; }
 Runtime& DeviceSource::runtime() const { return impl_->runtime; }
+Executor& DeviceSource::executor() const { return impl_->executor; }
 const MomentPyramid& DeviceSource::Pyramid() { return impl_->Pyramid(); }
 double DeviceSource::pyramid_ms() const { return impl_->pyramid_ms; }
 
@@ -275,6 +276,55 @@ CubeMap GgxGather(DeviceSource& source, double alpha, int size, const GgxPlanOpt
 
   t0 = Clock::now();
   CubeMap out = FinishCube(raw, plan.lref, tiles, s.cube, &st, "ggx_gather");
+  st.finish_ms += MsSince(t0);
+  return out;
+}
+
+std::vector<std::array<double, 3>> GatherTiles(DeviceSource& source, const char* kernel_name,
+                                               float param, const TileSet& tiles,
+                                               const GatherPlan& plan, JobControl& control,
+                                               FilterStats* stats) {
+  DeviceSource::Impl& s = source.impl();
+  FilterStats local;
+  FilterStats& st = stats ? *stats : local;
+  st.tiles += tiles.count();
+  st.pairs += plan.pairs();
+  st.texel_pairs += plan.texel_terms * kTileLanes;
+  st.finest_level = plan.finest_level;
+  auto t0 = Clock::now();
+  const cl_mem texels = s.Texels();
+  const cl_mem nodes = s.GgxNodes();
+  Buffer list = s.Input(plan.list);
+  Buffer ranges = s.Input(plan.ranges);
+  Buffer dirs = s.Input(tiles.dirs);
+  Buffer lref = s.Input(plan.lref);
+  st.upload_ms += MsSince(t0);
+  t0 = Clock::now();
+  Kernel kernel = s.runtime.NewKernel(kernel_name);
+  const cl_kernel k = kernel.get();
+  const cl_mem list_mem = list.get(), ranges_mem = ranges.get(), dirs_mem = dirs.get(),
+               lref_mem = lref.get();
+  SetArg(k, 0, texels, kernel_name);
+  SetArg(k, 1, nodes, kernel_name);
+  SetArg(k, 2, list_mem, kernel_name);
+  SetArg(k, 3, ranges_mem, kernel_name);
+  SetArg(k, 4, dirs_mem, kernel_name);
+  SetArg(k, 5, lref_mem, kernel_name);
+  SetArg(k, 6, param, kernel_name);
+  const HostVector<float> raw = RunTiles(s, k, kernel_name, tiles.count(), 7, &control);
+  st.kernel_ms += MsSince(t0);
+  t0 = Clock::now();
+  std::vector<std::array<double, 3>> out(tiles.count() * kTileLanes);
+  std::size_t fallbacks = 0;
+  for (std::size_t t = 0; t < tiles.count(); ++t) {
+    for (int lane = 0; lane < kTileLanes; ++lane) {
+      const float* d = &tiles.dirs[t * 48 + lane];
+      const glm::dvec3 dir = glm::normalize(glm::dvec3(d[0], d[16], d[32]));
+      out[t * kTileLanes + lane] =
+          Resolve(raw, &plan.lref[t * 4], t, lane, dir, s.cube, &fallbacks, kernel_name);
+    }
+  }
+  st.fallbacks += fallbacks;
   st.finish_ms += MsSince(t0);
   return out;
 }
@@ -490,6 +540,12 @@ double WarmUp(Runtime& runtime, Executor& executor) {
   NullJobControl control;
   DeviceSource source(runtime, tiny, executor);
   GgxGather(source, 0.25, 4, GgxPlanOptions{}, control);
+  {
+    // phong_gather (engine/opencl/phong_gather.h) takes the same plan and arguments.
+    const TileSet tiles = MakeTileSet(4);
+    const GatherPlan plan = BuildGgxPlan(source.Pyramid(), tiles, 0.25, GgxPlanOptions{}, executor);
+    GatherTiles(source, "phong_gather", 4.0f, tiles, plan, control);
+  }
   IrradianceGather(source, 4, IrradiancePlanOptions{}, control);
   BruteForceCube(source, ReferenceLobe{ReferenceKernel::kCosine}, 2, control);
   ShProject(source, 3);

@@ -43,6 +43,7 @@ class DeviceSource {
 
   const CubeMap& cube() const;
   Runtime& runtime() const;
+  Executor& executor() const;
   const MomentPyramid& Pyramid();  // built on first call
   double pyramid_ms() const;
 
@@ -56,6 +57,16 @@ class DeviceSource {
 // GGX level of roughness alpha (> 0), face size `size` (hierarchical profile).
 CubeMap GgxGather(DeviceSource& source, double alpha, int size, const GgxPlanOptions& options,
                   JobControl& control, FilterStats* stats = nullptr);
+
+// A pyramid gather with a caller-built plan over `tiles` (texel or direction tiles), for the
+// kernels with ggx_gather's argument list (texels, nodes, list, ranges, dirs, lref, float param,
+// tile base, tile count, out): ggx_gather (param alpha^2) and phong_gather (param p). Returns
+// one RGB per lane, 16 per tile in tile order, resolved as out = lref + N / W with the
+// nearest-source-texel fallback (unused lanes included).
+std::vector<std::array<double, 3>> GatherTiles(DeviceSource& source, const char* kernel,
+                                               float param, const TileSet& tiles,
+                                               const GatherPlan& plan, JobControl& control,
+                                               FilterStats* stats = nullptr);
 
 // Irradiance map (E / pi), face size `size` (hierarchical profile).
 CubeMap IrradianceGather(DeviceSource& source, int size, const IrradiancePlanOptions& options,

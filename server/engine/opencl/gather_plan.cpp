@@ -469,6 +469,9 @@ GatherPlan BuildGgxPlan(const MomentPyramid& p, const TileSet& tiles, double alp
     const Cap cap = MakeCap(tiles, g);
     const float cf = static_cast<float>(std::cos(cap.t + full)),
                 sf = static_cast<float>(std::sin(cap.t + full));
+    const double cut = options.cutoff_angle;
+    const float ccut = static_cast<float>(std::cos(cap.t + cut)),
+                scut = static_cast<float>(std::sin(cap.t + cut));
     const auto take = [&](const float* l) {
       for (int c = 0; c < 3; ++c) out.lref[c] = std::min(out.lref[c], l[c]);
     };
@@ -483,6 +486,11 @@ GatherPlan BuildGgxPlan(const MomentPyramid& p, const TileSet& tiles, double alp
       const bool small = cap.t + nr.a[local] < kPi / 2;
       // Wholly beyond every output's horizon: all reference weights are 0.
       if (small && dot <= -sin_sum) return 0;
+      // Wholly beyond the cutoff of every output: theta > t + cutoff + rho.
+      if (cut > 0.0 && cap.t + cut + nr.a[local] < kPi &&
+          dot < ccut * nr.c[local] - scut * nr.s[local]) {
+        return 0;
+      }
       if (w.k > mh && !(small && dot >= sin_sum)) return 3;  // straddles a horizon
       if (w.k <= m0) return 1;
       const Trig& op = open[w.k];

@@ -109,6 +109,10 @@ struct GgxPlanOptions {
   // horizon_weight (alpha > ~0.07 at 1e-4; alpha = 1 is the clamped cosine itself).
   double horizon_weight = 1e-4;
   int horizon_face = 32;
+  // Angular cutoff (radians, 0 = none): a node farther than this from every output of the tile
+  // is dropped (the Phong profiles, engine/opencl/phong_gather.h, whose kernel is below a stated
+  // fraction of its peak there).
+  double cutoff_angle = 0.0;
 };
 
 struct IrradiancePlanOptions {

@@ -1,0 +1,158 @@
+#include "phong_bench.h"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <glm/geometric.hpp>
+
+#include "engine/bake.h"
+#include "engine/cubemap.h"
+#include "engine/edge_fixup.h"
+#include "engine/job.h"
+#include "engine/lod.h"
+#include "engine/opencl/filters.h"
+#include "engine/phong_bake.h"
+#include "engine/probe.h"
+#include "engine/reference.h"
+#include "engine/seams.h"
+
+namespace probebake::bench {
+
+namespace {
+
+using namespace engine;
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+struct Combo {
+  Profile profile;
+  EdgeFixup fixup;
+};
+
+double RelRms(const CubeMap& out, const CubeMap& ref) {
+  double e2 = 0, r2 = 0;
+  for (std::size_t k = 0; k < out.texels.size(); ++k) {
+    const double d = static_cast<double>(out.texels[k]) - ref.texels[k];
+    e2 += d * d;
+    r2 += static_cast<double>(ref.texels[k]) * ref.texels[k];
+  }
+  return r2 > 0 ? std::sqrt(e2 / r2) : 0.0;
+}
+
+// The float64 reference of one level at the directions `spec` filters it for (no value fix-up).
+CubeMap ReferenceAt(const SourceTexels& src, const SpecularJob& spec, double p, int size,
+                    Executor& ex) {
+  std::vector<glm::dvec3> dirs = SpecularFilterDirections(spec, size);
+  if (dirs.empty()) dirs = CubeDirections(size);
+  CubeMap out(size);
+  const ReferenceLobe lobe{ReferenceKernel::kPhong, p, 0.0};
+  ex.ParallelFor(dirs.size(), 16, [&](std::size_t lo, std::size_t hi) {
+    for (std::size_t t = lo; t < hi; ++t) {
+      const auto v = ReferenceFilterAt(src, lobe, dirs[t]);
+      for (int c = 0; c < 3; ++c) out.texels[t * 3 + c] = static_cast<float>(v[c]);
+    }
+  });
+  return out;
+}
+
+}  // namespace
+
+int PhongBench(const std::vector<std::string>& probes, const std::vector<int>& faces,
+               opencl::Runtime& runtime, Executor& ex) {
+  const std::vector<Combo> combos = {
+      {Profile::kReference, EdgeFixup::kNone},  {Profile::kPhong, EdgeFixup::kNone},
+      {Profile::kPhong, EdgeFixup::kBlend},     {Profile::kPhong, EdgeFixup::kBlend2},
+      {Profile::kPhong, EdgeFixup::kBent},      {Profile::kPhong, EdgeFixup::kWarp},
+      {Profile::kBentPhong, EdgeFixup::kNone},  {Profile::kBentPhong, EdgeFixup::kBlend2},
+      {Profile::kBox, EdgeFixup::kNone},        {Profile::kBox, EdgeFixup::kBlend},
+      {Profile::kGaussian, EdgeFixup::kNone},   {Profile::kGaussian, EdgeFixup::kBlend2},
+  };
+  NullJobControl control;
+  for (const std::string& path : probes) {
+    for (int face : faces) {
+      InputOptions io;
+      io.face_size = face;
+      const Probe probe = LoadProbe(ReadFileBytes(path, {}), io, {}, path);
+      const CubeMap& cube = probe.cube;
+      const SourceTexels src = MakeSourceTexels(cube);
+      int levels = 1;
+      while ((face >> levels) >= 1) ++levels;
+      const std::vector<double> p = PhongChainExponents(face, levels);
+      opencl::DeviceSource device(runtime, cube, ex, 0);
+      device.Pyramid();
+      std::printf("\n%s, source %dx%dx6, chain of %d levels (p = %.0f .. %.4g), %u threads\n",
+                  path.c_str(), face, face, levels, p[0], p.back(), ex.threads());
+      // Warm-up: PoCL compiles each kernel at its first launch; keep that out of the timings.
+      {
+        SpecularJob warm;
+        warm.lobe = Lobe::kPhong;
+        warm.profile = Profile::kPhong;
+        warm.cutoff_epsilon = kDefaultPhongCutoffEpsilon;
+        SpecularLevelJob level;
+        level.size = 4;
+        level.kernel.type = LevelKernel::Type::kPhong;
+        level.kernel.exponent = 4.0;
+        const LevelFilterContext ctx{cube, &src, &device, ex, control, 1, 1, 0};
+        (void)FilterSpecularLevel(warm, level, ctx);
+      }
+      std::printf("%-11s %-7s %9s %9s %9s %9s | level 1 (face %d, p %.4g): %9s %9s %9s %9s %9s %9s "
+                  "%9s\n",
+                  "profile", "fixup", "chain_ms", "err_mean", "err_max", "err_1x1", face / 2, p[1],
+                  "err", "S0_max", "S0_rms", "S1_max", "S1_rms", "gt_edge", "gt_inner");
+      for (const Combo& combo : combos) {
+        SpecularJob spec;
+        spec.lobe = Lobe::kPhong;
+        spec.profile = combo.profile;
+        spec.edge_fixup = combo.fixup;
+        spec.size = face;
+        if (combo.profile == Profile::kPhong || combo.profile == Profile::kBentPhong)
+          spec.cutoff_epsilon = kDefaultPhongCutoffEpsilon;
+        std::vector<CubeMap> out;
+        const auto t0 = Clock::now();
+        for (int m = 0; m < levels; ++m) {
+          SpecularLevelJob level;
+          level.size = face >> m;
+          level.kernel.type = LevelKernel::Type::kPhong;
+          level.kernel.exponent = p[m];
+          const LevelFilterContext ctx{cube, &src, &device, ex, control, m + 1, levels,
+                                       static_cast<std::size_t>(m)};
+          out.push_back(FilterSpecularLevel(spec, level, ctx).cube);
+        }
+        const double ms = MsSince(t0);
+        double worst = 0, mean = 0, e1x1 = 0, e1 = 0;
+        SeamMetrics sm;
+        GroundTruthSeamError gt;
+        for (int m = 0; m < levels; ++m) {
+          const CubeMap ref = ReferenceAt(src, spec, p[m], face >> m, ex);
+          const double e = RelRms(out[m], ref);
+          if ((face >> m) > 1) worst = std::max(worst, e);
+          if ((face >> m) == 1) e1x1 = e;
+          mean += e / levels;
+          if (m == 1) {
+            e1 = e;
+            sm = MeasureSeams(out[m]);
+            const ReferenceLobe lobe{ReferenceKernel::kPhong, p[m], 0.0};
+            const EdgeFixup lookup = combo.fixup == EdgeFixup::kWarp ? EdgeFixup::kWarp
+                                                                     : EdgeFixup::kNone;
+            gt = MeasureSeamsAgainstReference(
+                out[m], lookup,
+                [&](const glm::dvec3& d) { return ReferenceFilterAt(src, lobe, d); }, {}, &ex);
+          }
+        }
+        std::printf(
+            "%-11s %-7s %9.1f %9.2e %9.2e %9.2e | %*s %9.2e %9.2e %9.2e %9.2e %9.2e %9.2e %9.2e\n",
+            std::string(ProfileName(combo.profile)).c_str(),
+            std::string(EdgeFixupName(combo.fixup)).c_str(), ms, mean, worst, e1x1, 27, "", e1,
+            sm.s0, sm.s0_rms, sm.s1, sm.s1_rms, gt.near_max, gt.interior_max);
+        std::fflush(stdout);
+      }
+    }
+  }
+  return 0;
+}
+
+}  // namespace probebake::bench

@@ -1,0 +1,121 @@
+// Preview renderer, split-sum side (engine/preview.h): a grid of spheres lit by the baked outputs
+// through the runtime shading core, exactly as a shader using client/shaders would light them.
+//
+// Image: cols x rows spheres of S x S pixels; work-item (x, y) is one pixel. Orthographic view
+// along -Z (v = +Z for every pixel): the pixel centre (sx, sy) in [-1, 1]^2 of its sphere (y up)
+// has n = (sx, sy, sqrt(1 - sx^2 - sy^2)), n.v = n.z, r = 2 (n.v) n - v. Pixels outside the
+// disc are 0.
+//
+// Material of sphere (col, row): materials[8 k + 0..7], k = row * cols + col:
+//   roughness, f0.rgb, rd.rgb (diffuse albedo), ao (1 = unoccluded).
+// Lighting, fetched as a renderer without seamless cube filtering would (per-face bilinear with
+// clamp to the face edge), then combined by the core functions:
+//   specular  = pb_ambient_specular(0, F0 A + B, SO, ...) = SO LD(r) (F0 A + B)
+//               LD: trilinear across the specular levels at pb_lod_from_roughness_table,
+//               A, B: the single-scatter DFG LUT (bilinear, clamp) at pb_dfg_coord(n.v, roughness),
+//               SO = pb_so_trice(n.v, ao) (1 at ao = 1);
+//   diffuse   = ao pb_ambient_diffuse_talk(rd, F0 A + B, E/pi(n)), E/pi from the irradiance map
+//               (diffuse_mode 1) or the SH irradiance coefficients (mode 2), none (mode 0).
+// Output: RGBA float per pixel, A = 1 inside a sphere; the host adds specular and diffuse from
+// separate planes (out_spec, out_diff) so the error of each can be measured.
+#include "probebake_core.h"
+
+// Face and texel coordinates of a direction (CONVENTIONS' table inverted; ties x, y, z).
+inline int pv_face_coords(float3 d, float* sc, float* tc) {
+  const float ax = fabs(d.x), ay = fabs(d.y), az = fabs(d.z);
+  if (ax >= ay && ax >= az) {
+    if (d.x > 0.0f) { *sc = -d.z / ax; *tc = -d.y / ax; return 0; }
+    *sc = d.z / ax; *tc = -d.y / ax; return 1;
+  }
+  if (ay >= az) {
+    if (d.y > 0.0f) { *sc = d.x / ay; *tc = d.z / ay; return 2; }
+    *sc = d.x / ay; *tc = -d.z / ay; return 3;
+  }
+  if (d.z > 0.0f) { *sc = d.x / az; *tc = -d.y / az; return 4; }
+  *sc = -d.x / az; *tc = -d.y / az; return 5;
+}
+
+// Per-face bilinear fetch with clamp to the face edge from a cube of face size s at `base`
+// (CubeMap texel order: face, row j, column i, RGB).
+inline float3 pv_sample_cube(global const float* cube, int s, float3 d) {
+  float sc, tc;
+  const int face = pv_face_coords(d, &sc, &tc);
+  const float x = clamp((sc + 1.0f) * 0.5f * (float)s - 0.5f, 0.0f, (float)(s - 1));
+  const float y = clamp((tc + 1.0f) * 0.5f * (float)s - 0.5f, 0.0f, (float)(s - 1));
+  const int i0 = (int)floor(x), j0 = (int)floor(y);
+  const int i1 = min(i0 + 1, s - 1), j1 = min(j0 + 1, s - 1);
+  const float fx = x - (float)i0, fy = y - (float)j0;
+  const global float* f = cube + (size_t)face * s * s * 3;
+  const float3 a = vload3((size_t)(j0 * s + i0), f), b = vload3((size_t)(j0 * s + i1), f);
+  const float3 c = vload3((size_t)(j1 * s + i0), f), e = vload3((size_t)(j1 * s + i1), f);
+  return mix(mix(a, b, fx), mix(c, e, fx), fy);
+}
+
+// Bilinear fetch with clamp from a w x h RG table at texture coordinates (u, v) in [0, 1]
+// (texel centres at (i + 0.5) / w, row j = v).
+inline float2 pv_sample_lut(global const float* lut, int w, int h, float2 uv) {
+  const float x = clamp(uv.x * (float)w - 0.5f, 0.0f, (float)(w - 1));
+  const float y = clamp(uv.y * (float)h - 0.5f, 0.0f, (float)(h - 1));
+  const int i0 = (int)floor(x), j0 = (int)floor(y);
+  const int i1 = min(i0 + 1, w - 1), j1 = min(j0 + 1, h - 1);
+  const float fx = x - (float)i0, fy = y - (float)j0;
+  const float2 a = vload2((size_t)(j0 * w + i0), lut), b = vload2((size_t)(j0 * w + i1), lut);
+  const float2 c = vload2((size_t)(j1 * w + i0), lut), e = vload2((size_t)(j1 * w + i1), lut);
+  return mix(mix(a, b, fx), mix(c, e, fx), fy);
+}
+
+kernel void preview(global const float* materials, int cols, int sphere_px,
+                    global const float* levels, global const int* level_offsets,
+                    global const int* level_sizes, global const float* level_roughness,
+                    int level_count, global const float* dfg, int dfg_w, int dfg_h,
+                    int diffuse_mode, global const float* irradiance, int irradiance_size,
+                    global const float* sh_irradiance, global float* out_spec,
+                    global float* out_diff) {
+  const int x = get_global_id(0), y = get_global_id(1);
+  const int width = get_global_size(0);
+  const size_t o = 4 * ((size_t)y * width + x);
+  const int col = x / sphere_px, row = y / sphere_px;
+  const float sx = 2.0f * ((float)(x - col * sphere_px) + 0.5f) / (float)sphere_px - 1.0f;
+  const float sy = 1.0f - 2.0f * ((float)(y - row * sphere_px) + 0.5f) / (float)sphere_px;
+  const float rr = sx * sx + sy * sy;
+  if (rr >= 1.0f) {
+    vstore4((float4)(0.0f), 0, out_spec + o);
+    vstore4((float4)(0.0f), 0, out_diff + o);
+    return;
+  }
+  const global float* m = materials + 8 * (row * cols + col);
+  const float roughness = m[0];
+  const float3 f0 = (float3)(m[1], m[2], m[3]);
+  const float3 rd = (float3)(m[4], m[5], m[6]);
+  const float ao = m[7];
+  const float3 n = (float3)(sx, sy, sqrt(1.0f - rr));
+  const float3 v = (float3)(0.0f, 0.0f, 1.0f);
+  const float n_dot_v = max(n.z, 1e-4f);
+  const float3 r = 2.0f * n_dot_v * n - v;
+
+  float table[PB_MAX_LEVELS];
+  for (int k = 0; k < PB_MAX_LEVELS; ++k) table[k] = k < level_count ? level_roughness[k] : 1.0f;
+  const float lod = pb_lod_from_roughness_table(roughness, table, level_count);
+  const int l0 = min((int)floor(lod), level_count - 1), l1 = min(l0 + 1, level_count - 1);
+  const float t = lod - (float)l0;
+  const float3 ld0 = pv_sample_cube(levels + level_offsets[l0], level_sizes[l0], r);
+  const float3 ld1 = pv_sample_cube(levels + level_offsets[l1], level_sizes[l1], r);
+  const float3 ld = mix(ld0, ld1, t);
+
+  const float2 ab = pv_sample_lut(dfg, dfg_w, dfg_h, pb_dfg_coord(n_dot_v, roughness));
+  const float3 albedo = pb_dfg_albedo(f0, 1.0f, ab);
+  const float so = pb_so_trice(n_dot_v, ao);
+  const float3 spec = pb_ambient_specular(0, albedo, so, ao, ld, rd, (float3)(0.0f));
+
+  float3 e = (float3)(0.0f);
+  if (diffuse_mode == 1) {
+    e = pv_sample_cube(irradiance, irradiance_size, n);
+  } else if (diffuse_mode == 2) {
+    float3 c[9];
+    for (int k = 0; k < 9; ++k) c[k] = vload3(k, sh_irradiance);
+    e = max(pb_sh9_eval(c, n), (float3)(0.0f));
+  }
+  const float3 diff = ao * pb_ambient_diffuse_talk(rd, albedo, e);
+  vstore4((float4)(spec, 1.0f), 0, out_spec + o);
+  vstore4((float4)(diff, 1.0f), 0, out_diff + o);
+}

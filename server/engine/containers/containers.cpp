@@ -1,0 +1,243 @@
+#include "engine/containers/containers.h"
+
+#include <Imath/half.h>
+
+#include <cstdio>
+#include <fstream>
+
+#include "engine/errors.h"
+#include "engine/image.h"
+
+namespace probebake::engine {
+
+std::string OutputsKeyText(const std::optional<OutputsJob>& outputs) {
+  if (!outputs) return "";
+  std::string t;
+  std::string list;
+  for (Container c : outputs->containers)
+    list += (list.empty() ? "" : ",") + std::string(ContainerName(c));
+  t += "outputs.containers=" + list + "\n";
+  if (outputs->Has(Container::kKtx2))
+    t += "outputs.ktx2_format=" + std::string(Ktx2FormatName(outputs->ktx2_format)) + "\n";
+  if (outputs->Has(Container::kDds))
+    t += "outputs.dds_format=" + std::string(Ktx2FormatName(outputs->dds_format)) + "\n";
+  t += "outputs.mip_chain=" + std::string(MipChainName(outputs->mip_chain)) + "\n";
+  return t;
+}
+
+CubeMap ResampleCube(const CubeMap& src, int size) {
+  if (size == src.size) return src;
+  if (size < src.size && src.size % size == 0) return ReduceTo(src, size);
+  CubeMap out(size);
+  for (int f = 0; f < kFaceCount; ++f) {
+    for (int j = 0; j < size; ++j) {
+      for (int i = 0; i < size; ++i) {
+        const TexelAddress a = VectorToTexel(TexelDirection(f, i, j, size), src.size);
+        const float* s = src.Texel(a.face, a.i, a.j);
+        float* d = out.Texel(f, i, j);
+        d[0] = s[0];
+        d[1] = s[1];
+        d[2] = s[2];
+      }
+    }
+  }
+  return out;
+}
+
+std::vector<CubeMap> BuildMipChain(std::span<const CubeMap* const> levels, const std::string& field,
+                                   std::vector<ChainMip>* info) {
+  std::vector<CubeMap> chain;
+  if (levels.empty()) return chain;
+  const int s0 = levels[0]->size;
+  int max_mips = 1;
+  while ((s0 >> max_mips) >= 1) ++max_mips;
+  if (static_cast<int>(levels.size()) > max_mips) {
+    throw EngineError(ErrorCode::kInvalidSpec,
+                      field + ": " + std::to_string(levels.size()) +
+                          " specular levels do not fit in one mip chain from face size " +
+                          std::to_string(s0) + " (at most " + std::to_string(max_mips) +
+                          " mips); use \"per_level\" or a larger level 0");
+  }
+  for (std::size_t i = 0; i < levels.size(); ++i) {
+    const int size = std::max(1, s0 >> i);
+    chain.push_back(ResampleCube(*levels[i], size));
+    if (info) {
+      info->push_back({static_cast<int>(i), size, levels[i]->size, size != levels[i]->size});
+    }
+  }
+  return chain;
+}
+
+std::uint16_t ToHalfClamped(float v, std::int64_t& clamped) {
+  if (v > kHalfMax) {
+    v = kHalfMax;
+    ++clamped;
+  } else if (v < -kHalfMax) {
+    v = -kHalfMax;
+    ++clamped;
+  }
+  return Imath::half(v).bits();
+}
+
+void WriteShJson(const std::string& path, const ShCoefficients& radiance) {
+  const auto triples = [](const ShCoefficients& sh) {
+    nlohmann::json a = nlohmann::json::array();
+    for (const auto& c : sh.c) a.push_back({c[0], c[1], c[2]});
+    return a;
+  };
+  nlohmann::json j;
+  j["schema"] = "probebake.sh/1";
+  j["order"] = radiance.order;
+  j["count"] = radiance.c.size();
+  j["basis"] =
+      "real orthonormal, no Condon-Shortley phase, index l(l+1)+m; Y1-1 ~ y, Y10 ~ z, Y11 ~ x";
+  j["radiance"] = {{"meaning", "L_lm = integral of L(w) Y_lm(w) dw"},
+                   {"coefficients", triples(radiance)}};
+  j["irradiance"] = {
+      {"meaning", "E_lm / pi = A_l / pi * L_lm (a white Lambertian surface's exit radiance)"},
+      {"coefficients", triples(ShIrradianceForm(radiance))}};
+  std::ofstream out(path);
+  out << j.dump(2) << "\n";
+  if (!out.flush()) throw EngineError(ErrorCode::kIo, path + ": write failed");
+}
+
+namespace {
+
+nlohmann::json MipsJson(std::span<const ChainMip> info) {
+  nlohmann::json a = nlohmann::json::array();
+  for (const ChainMip& m : info) {
+    a.push_back({{"level", m.level},
+                 {"size", m.size},
+                 {"source_size", m.source_size},
+                 {"resampled", m.resampled}});
+  }
+  return a;
+}
+
+bool IsPowerOfTwo(int v) { return v > 0 && (v & (v - 1)) == 0; }
+
+// One container's cube files: the specular chain (or one file per level) and the irradiance map,
+// named `stem` + ext, `stem`_<level> + ext and `irradiance_stem` + ext. `write` writes one cube
+// file and returns its half clamp count; `half` says whether that count belongs in the manifest.
+template <typename WriteFn>
+nlohmann::json WriteCubeFiles(const BakeResult& result, const std::string& dir,
+                              const std::string& stem, const std::string& irradiance_stem,
+                              const std::string& ext, bool per_level, bool half,
+                              const std::vector<CubeMap>& chain, const std::vector<ChainMip>& info,
+                              std::vector<std::string>& files, WriteFn write) {
+  nlohmann::json j = nlohmann::json::object();
+  if (!result.specular.empty()) {
+    nlohmann::json list = nlohmann::json::array();
+    const auto add = [&](const std::string& file, std::span<const CubeMap> mips,
+                         std::span<const ChainMip> mi) {
+      const std::int64_t clamped = write(dir + "/" + file, mips);
+      nlohmann::json e = {{"file", file}, {"size", mips[0].size}, {"mips", MipsJson(mi)}};
+      if (half) e["half_clamped"] = clamped;
+      list.push_back(e);
+      files.push_back(file);
+    };
+    if (per_level) {
+      for (std::size_t i = 0; i < result.specular.size(); ++i) {
+        const CubeMap& cube = result.specular[i].cube;
+        const ChainMip m{static_cast<int>(i), cube.size, cube.size, false};
+        add(stem + "_" + std::to_string(i) + ext, std::span<const CubeMap>(&cube, 1),
+            std::span<const ChainMip>(&m, 1));
+      }
+    } else {
+      add(stem + ext, chain, info);
+    }
+    j["specular"] = {{"mip_chain", per_level ? "per_level" : "resample"}, {"files", list}};
+  }
+  if (result.irradiance) {
+    const std::string file = irradiance_stem + ext;
+    const std::int64_t clamped =
+        write(dir + "/" + file, std::span<const CubeMap>(&*result.irradiance, 1));
+    j["irradiance"] = {{"file", file}, {"size", result.irradiance->size}};
+    if (half) j["irradiance"]["half_clamped"] = clamped;
+    files.push_back(file);
+  }
+  return j;
+}
+
+}  // namespace
+
+nlohmann::json WriteContainers(const BakeResult& result, const std::string& dir) {
+  nlohmann::json c = nlohmann::json::object();
+  if (!result.job.outputs) return c;
+  const OutputsJob& o = *result.job.outputs;
+  std::vector<std::string> files;
+
+  std::vector<const CubeMap*> levels;
+  for (const SpecularLevelResult& l : result.specular) levels.push_back(&l.cube);
+  const bool per_level = o.mip_chain == MipChain::kPerLevel;
+  const bool need_chain = !levels.empty() && (!per_level || o.Has(Container::kGltf));
+  std::vector<ChainMip> info;
+  std::vector<CubeMap> chain;
+  if (need_chain) chain = BuildMipChain(levels, "outputs.mip_chain", &info);
+  c["mip_chain"] = MipChainName(o.mip_chain);
+
+  if (o.Has(Container::kExrMip) && !per_level && !levels.empty() &&
+      !IsPowerOfTwo(levels[0]->size)) {
+    throw EngineError(ErrorCode::kInvalidSpec,
+                      "outputs.containers: \"exr_mip\" with mip_chain \"resample\" needs a "
+                      "power-of-two level 0 face size (got " +
+                          std::to_string(levels[0]->size) + "); use \"per_level\"");
+  }
+  if (o.Has(Container::kGltf) && !levels.empty() && !IsPowerOfTwo(levels[0]->size)) {
+    throw EngineError(ErrorCode::kInvalidSpec,
+                      "outputs.containers: \"gltf\" needs a power-of-two level 0 face size (got " +
+                          std::to_string(levels[0]->size) + "; EXT_lights_image_based)");
+  }
+
+  if (o.Has(Container::kKtx2)) {
+    const Ktx2Format fmt = o.ktx2_format;
+    nlohmann::json j = WriteCubeFiles(
+        result, dir, "specular", "irradiance", ".ktx2", per_level, fmt == Ktx2Format::kRgba16f,
+        chain, info, files, [fmt](const std::string& path, std::span<const CubeMap> mips) {
+          return WriteKtx2Cube(path, mips, fmt);
+        });
+    j["format"] = Ktx2FormatName(fmt);
+    j["vk_format"] = fmt == Ktx2Format::kRgba16f ? "VK_FORMAT_R16G16B16A16_SFLOAT"
+                                                 : "VK_FORMAT_R32G32B32A32_SFLOAT";
+    c["ktx2"] = j;
+  }
+  if (o.Has(Container::kDds)) {
+    const Ktx2Format fmt = o.dds_format;
+    nlohmann::json j = WriteCubeFiles(
+        result, dir, "specular", "irradiance", ".dds", per_level, fmt == Ktx2Format::kRgba16f,
+        chain, info, files, [fmt](const std::string& path, std::span<const CubeMap> mips) {
+          return WriteDdsCube(path, mips, fmt);
+        });
+    j["format"] = Ktx2FormatName(fmt);
+    j["dxgi_format"] = fmt == Ktx2Format::kRgba16f ? "DXGI_FORMAT_R16G16B16A16_FLOAT"
+                                                   : "DXGI_FORMAT_R32G32B32A32_FLOAT";
+    c["dds"] = j;
+  }
+  if (o.Has(Container::kExrMip)) {
+    const PixelType pixel = result.job.pixel;
+    nlohmann::json j =
+        WriteCubeFiles(result, dir, "specular_envmap", "irradiance_envmap", ".exr", per_level,
+                       pixel == PixelType::kHalf, chain, info, files,
+                       [pixel](const std::string& path, std::span<const CubeMap> mips) {
+                         return WriteExrEnvmapCube(path, mips, pixel);
+                       });
+    j["pixel"] = PixelTypeName(pixel);
+    j["orientation"] = "OpenEXR cube envmap (ImfEnvmap.h), converted from the canonical faces";
+    c["exr_mip"] = j;
+  }
+  if (o.Has(Container::kGltf)) {
+    nlohmann::json j = WriteGltfIbl(dir, "probe", chain, info, *result.sh);
+    files.push_back(j["file"].get<std::string>());
+    for (const auto& img : j["images"]) files.push_back(img.get<std::string>());
+    c["gltf"] = j;
+  }
+  if (o.Has(Container::kShJson)) {
+    WriteShJson(dir + "/sh.json", *result.sh);
+    c["sh_json"] = {{"file", "sh.json"}};
+    files.push_back("sh.json");
+  }
+  c["files"] = files;
+  return c;
+}
+
+}  // namespace probebake::engine

@@ -1,0 +1,98 @@
+// Container files engines load, written beside the canonical EXR files when the job's `outputs`
+// section asks for them (README, "Containers"; outputs_job.h for the options):
+//   KTX 2.0 (ktx2.cpp), DDS with the DX10 header (dds.cpp), the OpenEXR cube environment map with
+//   mip levels (exr_envmap.cpp), glTF 2.0 with EXT_lights_image_based (gltf.cpp) and sh.json.
+// Every container holds the same cubes in the orientation of CONVENTIONS.md, "Cube maps" (the
+// GL / D3D / KTX / Vulkan convention), except the OpenEXR and glTF files, which convert to the
+// orientation their own specifications define.
+#pragma once
+
+#include <array>
+#include <cstdint>
+#include <nlohmann/json.hpp>
+#include <optional>
+#include <span>
+#include <string>
+#include <vector>
+
+#include "engine/bake.h"
+#include "engine/containers/outputs_job.h"
+#include "engine/cubemap.h"
+#include "engine/sh.h"
+
+namespace probebake::engine {
+
+// The cache-key lines of the outputs section ("" when absent): which files a bake writes is part
+// of what the cache stores, so every field is keyed.
+std::string OutputsKeyText(const std::optional<OutputsJob>& outputs);
+
+// Writes every container `result.job.outputs` asks for into `dir` and returns the manifest's
+// "containers" object: per container the files written and, per file, its mips (which level
+// each holds, at which size, resampled or not) and the count of values clamped to 65504 for
+// half texels. Throws EngineError(kInvalidSpec) for a chain that cannot be built (named field),
+// EngineError(kIo) on a write failure.
+nlohmann::json WriteContainers(const BakeResult& result, const std::string& dir);
+
+// --- building blocks (also used by the tests) ---
+
+// One mip of a chain and where it came from.
+struct ChainMip {
+  int level = 0;           // the specular level it holds
+  int size = 0;            // its face size
+  int source_size = 0;     // the level's own face size
+  bool resampled = false;  // size != source_size
+};
+
+// A cube at another face size: the solid-angle reduction (ReduceTo) when `size` divides the
+// source size, else each output texel takes the source texel that contains its centre direction
+// (an integer upsampling replicates texels exactly).
+CubeMap ResampleCube(const CubeMap& src, int size);
+
+// The mip chain of `levels` (level 0 the largest): mip i has face size max(1, S0 >> i). Throws
+// EngineError(kInvalidSpec) naming `field` when there are more levels than mips of S0.
+std::vector<CubeMap> BuildMipChain(std::span<const CubeMap* const> levels, const std::string& field,
+                                   std::vector<ChainMip>* info);
+
+// Float -> half with the kHalfMax clamp; `clamped` counts the values that were clamped.
+std::uint16_t ToHalfClamped(float v, std::int64_t& clamped);
+
+// KTX 2.0 cube (faceCount 6, levelCount = mips.size(), mips[0] the largest), supercompression
+// none, RGBA (alpha 1). Returns the number of values clamped to 65504 (rgba16f).
+std::int64_t WriteKtx2Cube(const std::string& path, std::span<const CubeMap> mips,
+                           Ktx2Format format);
+
+// DDS cube (DX10 header, DXGI_FORMAT_R16G16B16A16_FLOAT or R32G32B32A32_FLOAT, all six faces,
+// mips[0] the largest). Returns the number of values clamped to 65504 (rgba16f).
+std::int64_t WriteDdsCube(const std::string& path, std::span<const CubeMap> mips,
+                          Ktx2Format format = Ktx2Format::kRgba16f);
+
+// OpenEXR cube environment map (envmap = cube), tiled. With `full_chain`, mipmapped
+// (MIPMAP_LEVELS, ROUND_DOWN): mips.size() baked levels, then the rest of the chain OpenEXR needs
+// by solid-angle reduction of the last mip, and below face size 1 (1 x 3, 1 x 1) box averages of
+// rows. Needs a power-of-two mips[0] size for a chain. Returns the half clamp count.
+std::int64_t WriteExrEnvmapCube(const std::string& path, std::span<const CubeMap> mips,
+                                PixelType pixel);
+
+// The texel of our cube that OpenEXR's cube-face pixel (px, py) of `face` shows, for face size s
+// (the conversion WriteExrEnvmapCube applies).
+TexelAddress ExrFaceTexelToCubeTexel(int face, int px, int py, int s);
+
+// The glTF EXT_lights_image_based irradiance coefficients (9 RGB triples) from our radiance
+// coefficients (order >= 3; higher bands are dropped): see gltf.cpp for the conversion.
+std::array<std::array<double, 3>, 9> GltfIrradianceCoefficients(const ShCoefficients& radiance);
+
+// RGBD encoding of one linear RGB value (EXT_lights_image_based, "RGBD", as Babylon.js packs it):
+// returns 8-bit R, G, B, D; values whose largest channel exceeds 255 clamp (counted in
+// `clamped`).
+std::array<std::uint8_t, 4> EncodeRgbd(const float* rgb, std::int64_t& clamped);
+
+// Writes `base`.gltf and the RGBD PNG faces `base`_m<mip>_f<face>.png; returns the manifest
+// object (file, images, mips).
+nlohmann::json WriteGltfIbl(const std::string& dir, const std::string& base,
+                            std::span<const CubeMap> mips, std::span<const ChainMip> info,
+                            const ShCoefficients& radiance);
+
+// sh.json: order, basis, radiance and irradiance (E / pi) forms.
+void WriteShJson(const std::string& path, const ShCoefficients& radiance);
+
+}  // namespace probebake::engine

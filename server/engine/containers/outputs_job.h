@@ -1,0 +1,51 @@
+// The `outputs` section of a job: container files written beside the canonical EXR files
+// (README, "Containers"). Every container is optional and written only when asked for; each one
+// re-packs outputs the bake computed anyway (specular levels, irradiance, SH), so asking for one
+// never changes what is baked, only which files are written.
+#pragma once
+
+#include <string_view>
+#include <vector>
+
+namespace probebake::engine {
+
+enum class Container {
+  kKtx2,    // KTX 2.0 cube with the specular levels as mips; irradiance as its own KTX2 file
+  kDds,     // DDS with the DX10 header, cube, RGBA16F (or RGBA32F), the specular levels as mips
+  kExrMip,  // OpenEXR cube environment map (envmap attribute, OpenEXR face orientation), mipmapped
+  kGltf,    // glTF 2.0 with EXT_lights_image_based (SH order 3 + RGBD PNG specular faces)
+  kShJson,  // sh.json: radiance and irradiance forms of the SH coefficients
+};
+
+// How specular levels whose face sizes do not halve are put into one mip chain.
+//   kResample: one file per container; mip i has face size max(1, S0 >> i) (S0 = level 0's size)
+//              and holds level i, reduced with solid-angle weights when mip i's size divides the
+//              level's size, else sampled at the texel centres (nearest texel). The manifest
+//              marks every resampled mip.
+//   kPerLevel: KTX2, DDS and EXR write one single-mip cube file per level, each at its own size.
+//              glTF always uses the resampled chain (the extension requires a halving chain).
+enum class MipChain { kResample, kPerLevel };
+
+// Texel format of the KTX2 and DDS files. rgba16f: VK_FORMAT_R16G16B16A16_SFLOAT /
+// DXGI_FORMAT_R16G16B16A16_FLOAT (values above 65504 clamp and are counted); rgba32f:
+// VK_FORMAT_R32G32B32A32_SFLOAT / DXGI_FORMAT_R32G32B32A32_FLOAT.
+enum class Ktx2Format { kRgba16f, kRgba32f };
+
+struct OutputsJob {
+  std::vector<Container> containers;  // distinct, sorted by enumerator (the canonical order)
+  Ktx2Format ktx2_format = Ktx2Format::kRgba16f;
+  Ktx2Format dds_format = Ktx2Format::kRgba16f;
+  MipChain mip_chain = MipChain::kResample;
+
+  bool Has(Container c) const {
+    for (Container x : containers)
+      if (x == c) return true;
+    return false;
+  }
+};
+
+std::string_view ContainerName(Container c);
+std::string_view MipChainName(MipChain m);
+std::string_view Ktx2FormatName(Ktx2Format f);
+
+}  // namespace probebake::engine

@@ -1,0 +1,245 @@
+// The preview renderer (engine/preview.h): the furnace (a constant environment, where the split
+// sum is exact), and the end-to-end shading error of the default profile on the bundled probes,
+// split into the split-sum approximation (exact prefiltered value vs brute force) and the bake's
+// share (baked outputs vs the exact prefiltered value).
+#include "engine/preview.h"
+
+#include <gtest/gtest.h>
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <glm/geometric.hpp>
+
+#include "engine/bake.h"
+#include "engine/image.h"
+#include "engine/probe.h"
+#include "engine/reference.h"
+#include "support/opencl_fixture.h"
+
+namespace probebake {
+namespace {
+
+using namespace engine;
+
+EngineContext Context() {
+  return EngineContext{test_support::TestExecutor(), IdentityFor(&test_support::TestRuntime()),
+                       &test_support::TestRuntime()};
+}
+
+Probe LoadTestProbe(const std::string& name, int face_size) {
+  const std::string path = std::string(PROBEBAKE_TEST_DATA) + "/" + name;
+  InputOptions in;
+  in.face_size = face_size;
+  return LoadProbe(ReadFileBytes(path, {}), in, {}, path);
+}
+
+// A small preview: 3 roughness columns at the baked levels' roughness, metal and dielectric rows,
+// an AO row; 16-pixel spheres (~200 pixels each).
+PreviewJob SmallPreview() {
+  PreviewJob p;
+  p.roughness = {0.25, 0.5, 1.0};
+  p.metalness = {0.0, 1.0};
+  p.sphere_size = 16;
+  p.truth_face_size = 64;
+  return p;
+}
+
+Job PreviewBakeJob() {
+  Job job;
+  job.irradiance = IrradianceJob{};
+  job.irradiance->size = 16;
+  SpecularJob s;
+  s.lobe = Lobe::kGgx;
+  // Sizes by the engine rule (2 texels per lobe sigma), except roughness 1: the automatic size of a
+  // roughness-1 level is 1 texel per face, whose per-face bilinear lookup errs by ~28 % (mean,
+  // measured on both probes): a real limit of that rule for runtimes without seamless filtering.
+  for (const auto& [r, size] : {std::pair{0.0, 0}, {0.25, 64}, {0.5, 16}, {1.0, 8}}) {
+    SpecularLevelJob l;
+    l.roughness = r;
+    if (r > 0.0) l.size = size;
+    s.levels.push_back(l);
+  }
+  job.specular = s;
+  job.preview = SmallPreview();
+  return job;
+}
+
+TEST(Preview, FurnaceSplitSumIsExactForConstantLight) {
+  // L = 1 everywhere: LD = 1 exactly for every level and lookup, E/pi = 1, so the split sum's
+  // specular is the DFG albedo F0 A + B and the truth is the directional albedo integrated over
+  // the texels. The two differ only by (a) the 64 x 64 DFG LUT's bilinear interpolation and
+  // (b) the truth's texel quadrature of D V F (n.l): (a) is < 2e-3 (lut_test); (b) for lobes of
+  // roughness >= 0.25 at face size >= 32 (>= 4 texels per lobe width) is < 1e-2 away from grazing
+  // (measured 3e-3 mean). The mean over a sphere includes the rim, where n.v -> 0 and both parts
+  // grow: bound 2e-2 on the mean.
+  CubeMap white(32);
+  std::fill(white.texels.begin(), white.texels.end(), 1.0f);
+  PreviewJob job = SmallPreview();
+  job.truth_face_size = 32;
+  PreviewInputs in;
+  in.source = &white;
+  in.levels = {{&white, 0.0}, {&white, 1.0}};
+  in.irradiance = &white;
+  NullJobControl control;
+  const PreviewResult r =
+      RenderPreview(job, in, test_support::TestRuntime(), test_support::TestExecutor(), control);
+  ASSERT_EQ(r.materials.size(), 9u);
+  for (const PreviewMaterial& m : r.materials) {
+    if (m.ao < 1.0) continue;  // the AO row's truth sees the horizon occlusion, not the furnace
+    EXPECT_GT(m.spec_approx.pixels, 150) << m.name;
+    EXPECT_LT(m.spec_approx.mean, 2e-2) << m.name;
+    // The baked path reads the same constant: render = exact up to float rounding.
+    EXPECT_LT(m.spec_bake.max, 1e-5) << m.name;
+  }
+}
+
+TEST(Preview, TruthKernelMatchesFloat64AndSmoothSkyIsClose) {
+  // A smooth sky L = 1 + 0.5 y (y up): the split sum's error is the lobe-shape error alone
+  // (n = v = r and the off-specular shift), small for a signal this smooth. The truth kernel's
+  // sums are checked against a float64 CPU evaluation of the same formula at the sphere centres
+  // (float terms, double sums: 1e-5 relative).
+  CubeMap sky(16);
+  for (int f = 0; f < 6; ++f)
+    for (int j = 0; j < 16; ++j)
+      for (int i = 0; i < 16; ++i) {
+        const glm::dvec3 d = TexelDirection(f, i, j, 16);
+        for (int c = 0; c < 3; ++c) sky.Texel(f, i, j)[c] = static_cast<float>(1.0 + 0.5 * d.y);
+      }
+  PreviewJob job = SmallPreview();
+  job.truth_face_size = 16;
+  job.ao_row = false;
+  PreviewInputs in;
+  in.source = &sky;
+  in.levels = {{&sky, 0.0}};
+  NullJobControl control;
+  const PreviewResult r =
+      RenderPreview(job, in, test_support::TestRuntime(), test_support::TestExecutor(), control);
+  const SourceTexels st = MakeSourceTexels(sky);
+  for (std::size_t k = 0; k < r.materials.size(); ++k) {
+    const PreviewMaterial& m = r.materials[k];
+    std::printf("smooth sky %-12s approx mean %.4f max %.4f\n", m.name.c_str(), m.spec_approx.mean,
+                m.spec_approx.max);
+    // Measured: 2.9 % at roughness 0.5, 6.8 % at 1 (the split sum's lobe around r vs the real
+    // one around n, worst for wide lobes), 6.6 % at 0.25 (the truth's quadrature on 16-texel
+    // faces: 5.6 degree texels under a 2.5 degree lobe). Bound 0.1.
+    EXPECT_LT(m.spec_approx.mean, 0.1) << m.name;
+    // Centre pixel (n = v = +z exactly only in the limit; use the pixel's own n).
+    const int col = static_cast<int>(k) % r.cols, row = static_cast<int>(k) / r.cols;
+    const int x = col * 16 + 8, y = row * 16 + 8;
+    const double sx = 2.0 * (8 + 0.5) / 16 - 1.0, sy = 1.0 - 2.0 * (8 + 0.5) / 16;
+    const glm::dvec3 n(sx, sy, std::sqrt(1.0 - sx * sx - sy * sy)), v(0, 0, 1);
+    const double a = m.roughness * m.roughness, a2 = a * a, nv = n.z;
+    double spec = 0.0;
+    for (std::size_t j = 0; j < st.size(); ++j) {
+      const glm::dvec3 l(st.x[j], st.y[j], st.z[j]);
+      const double nl = glm::dot(n, l);
+      if (nl <= 0.0) continue;
+      const glm::dvec3 h = glm::normalize(v + l);
+      const double nh = glm::dot(n, h), vh = glm::dot(v, h);
+      const double dn = nh * nh * (a2 - 1.0) + 1.0;
+      const double d = a2 / (M_PI * dn * dn);
+      const double vis =
+          0.5 / (nv * std::sqrt(nl * nl * (1 - a2) + a2) + nl * std::sqrt(nv * nv * (1 - a2) + a2));
+      const double f = m.f0[0] + (1.0 - m.f0[0]) * std::pow(1.0 - vh, 5.0);
+      spec += st.r[j] * d * vis * f * nl * st.omega[j];
+    }
+    const std::size_t p = static_cast<std::size_t>(y) * r.width + x;
+    const double diff_truth = m.rd[0] * (1.0 - 0.0) * 0.0;  // no irradiance input: diffuse 0
+    // Float terms: D's denominator n.h^2 (a2 - 1) + 1 ~ a2 + (1 - n.h^2) loses 6e-8 / a2 = 1.5e-5
+    // relative at roughness 0.25 (a2 = 0.0039), squared in D: 3e-5; bound 1e-4.
+    EXPECT_NEAR(static_cast<double>(r.truth[3 * p]) - diff_truth, spec, 1e-4 * spec + 1e-7)
+        << m.name;
+  }
+}
+
+TEST(Preview, DefaultProfileErrorOnBundledProbes) {
+  for (const char* name : {"studio.exr", "sunset.exr"}) {
+    const Probe probe = LoadTestProbe(name, 64);
+    EngineContext ctx = Context();
+    NullJobControl control;
+    const BakeResult result = Bake(probe, PreviewBakeJob(), ctx, control);
+    ASSERT_TRUE(result.preview) << name;
+    const PreviewResult& p = *result.preview;
+    EXPECT_EQ(p.diffuse, "irradiance");
+    for (const PreviewMaterial& m : p.materials) {
+      // The bake's share: the level at exactly this roughness (the LOD lands on it), baked by
+      // the default (hierarchical) profile, relative RMS <= 5e-3 (its documented bound), then
+      // fetched bilinearly at r. The level size rule puts 2 texels per lobe standard deviation
+      // sigma, so a texel spacing h = sigma / 2, and linear interpolation of a lobe-smoothed
+      // signal errs by h^2/8 f'' ~ (1/2)^2 / 8 = 3 % of the signal's local relative curvature
+      // (at most ~1 for a lobe-smoothed image): 3e-2 bound on the mean; the truth's own source
+      // (the probe reduced to 2x the level size) adds < 1e-2 (same reasoning at h = sigma/4).
+      // Sum: 4.5e-2.
+      EXPECT_LT(m.spec_bake.mean, 4.5e-2) << name << " " << m.name;
+      // Total = approximation + bake (triangle inequality, relative to the truth):
+      //   |render - truth| / truth <= approx + bake (1 + approx).
+      EXPECT_LE(m.spec_total.mean, m.spec_approx.mean + 4.5e-2 * (1.0 + m.spec_approx.max) + 1e-12)
+          << name << " " << m.name;
+      std::printf(
+          "%s %-16s approx mean %.4f max %.4f | bake mean %.4f max %.4f | total mean %.4f "
+          "max %.4f\n",
+          name, m.name.c_str(), m.spec_approx.mean, m.spec_approx.max, m.spec_bake.mean,
+          m.spec_bake.max, m.spec_total.mean, m.spec_total.max);
+    }
+  }
+}
+
+TEST(Preview, ManifestLinksTheImages) {
+  const Probe probe = LoadTestProbe("studio.exr", 32);
+  EngineContext ctx = Context();
+  NullJobControl control;
+  Job job = PreviewBakeJob();
+  job.preview->roughness = {0.5};
+  job.preview->metalness = {1.0};
+  job.preview->ao_row = false;
+  job.preview->sphere_size = 8;
+  const BakeResult result = Bake(probe, job, ctx, control);
+  const std::string dir = std::string(PROBEBAKE_BUILD_DIR) + "/preview_manifest_test";
+  std::filesystem::remove_all(dir);
+  std::filesystem::create_directories(dir);
+  const nlohmann::json m = WriteBakeOutputs(result, dir);
+  ASSERT_TRUE(m.contains("preview"));
+  for (const char* f :
+       {"preview.exr", "preview.png", "preview_truth.exr", "preview_truth.png", "preview_error.exr",
+        "preview_error.png", "preview_sheet.png", "preview_exact.exr"}) {
+    EXPECT_TRUE(std::filesystem::exists(dir + "/" + f)) << f;
+  }
+  EXPECT_EQ(m["preview"]["files"]["render"]["png"], "preview.png");
+  EXPECT_EQ(m["preview"]["materials"].size(), 1u);
+  const Image img = ReadImageFile(dir + "/preview.exr");
+  EXPECT_EQ(img.width, 8);
+  EXPECT_EQ(img.height, 8);
+}
+
+TEST(Preview, SpecErrorsNameTheField) {
+  Job job = PreviewBakeJob();
+  job.specular->lobe = Lobe::kPhong;
+  try {
+    CheckPreviewJob(job, true);
+    FAIL() << "a phong specular section must be refused";
+  } catch (const EngineError& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kInvalidSpec);
+    EXPECT_NE(std::string(e.what()).find("preview"), std::string::npos) << e.what();
+  }
+  job = PreviewBakeJob();
+  job.preview->roughness = {0.0};
+  EXPECT_THROW(CheckPreviewJob(job, true), EngineError);
+  job = PreviewBakeJob();
+  try {
+    CheckPreviewJob(job, false);
+    FAIL() << "no OpenCL device must be refused";
+  } catch (const EngineError& e) {
+    EXPECT_EQ(e.code(), ErrorCode::kDevice);
+  }
+  // The key depends on the preview section.
+  const EngineIdentity id = IdentityFor(&test_support::TestRuntime());
+  Job a = PreviewBakeJob(), b = PreviewBakeJob();
+  b.preview->sphere_size = 17;
+  EXPECT_NE(CanonicalKeyText(a, "sha256:x", id), CanonicalKeyText(b, "sha256:x", id));
+  b.preview.reset();
+  EXPECT_NE(CanonicalKeyText(a, "sha256:x", id), CanonicalKeyText(b, "sha256:x", id));
+}
+
+}  // namespace
+}  // namespace probebake
