@@ -13,6 +13,7 @@
 #include "engine/cubemap.h"
 #include "engine/executor.h"
 #include "engine/job.h"
+#include "engine/lut.h"
 #include "engine/preview.h"
 #include "engine/probe.h"
 #include "engine/sh.h"
@@ -79,6 +80,8 @@ struct EngineContext {
   Executor& executor;
   EngineIdentity identity;
   opencl::Runtime* opencl = nullptr;
+  // Probe-independent LUTs, baked once per context (shared by the copies of a context).
+  std::shared_ptr<LutMemo> luts = std::make_shared<LutMemo>();
 };
 
 // The identity of a bake on `runtime` (nullptr: CPU only): its device, driver, build options and

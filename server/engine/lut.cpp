@@ -474,4 +474,22 @@ std::string DfgLutCHeader(const DfgLut& lut, DfgForm form, std::string_view symb
   return out;
 }
 
+DfgLut LutMemo::Dfg(int width, int height, Executor* executor) {
+  std::lock_guard lock(mutex_);
+  auto it = dfg_.find({width, height});
+  if (it == dfg_.end()) {
+    DfgLutOptions options;
+    options.width = width;
+    options.height = height;
+    it = dfg_.emplace(std::pair{width, height}, BakeDfgLut(options, executor)).first;
+  }
+  return it->second;
+}
+
+AmbientBrdfTable LutMemo::AmbientBrdf(Executor* executor) {
+  std::lock_guard lock(mutex_);
+  if (!ambient_) ambient_ = BakeAmbientBrdf(AmbientBrdfAxes{}, HemisphereQuadrature{}, executor);
+  return *ambient_;
+}
+
 }  // namespace probebake::engine

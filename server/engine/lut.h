@@ -33,6 +33,9 @@
 // filtering and clamp-to-edge; Lookup() below does exactly that on the CPU.
 #pragma once
 
+#include <map>
+#include <mutex>
+#include <optional>
 #include <span>
 #include <string>
 #include <string_view>
@@ -207,5 +210,20 @@ std::string LutToCHeader(std::string_view symbol, std::string_view comment, int 
 // The DFG LUT in one form as a header (2 channels: R and G of the form; for kMultiScatter the
 // E_avg column is emitted as a separate [height] array <symbol>_e_avg).
 std::string DfgLutCHeader(const DfgLut& lut, DfgForm form, std::string_view symbol);
+
+// The tables above depend on nothing but their options, so an engine context bakes each one once
+// (default quadrature and visibility) and every later job reuses it: a batch or a daemon slot pays
+// for a LUT on its first scene job only. Thread-safe; a caller asking for a table being baked
+// waits for it.
+class LutMemo {
+ public:
+  DfgLut Dfg(int width, int height, Executor* executor);
+  AmbientBrdfTable AmbientBrdf(Executor* executor);
+
+ private:
+  std::mutex mutex_;
+  std::map<std::pair<int, int>, DfgLut> dfg_;
+  std::optional<AmbientBrdfTable> ambient_;
+};
 
 }  // namespace probebake::engine

@@ -105,13 +105,9 @@ BakeResult BakeScene(const Probe& probe, Job job, EngineContext& context, JobCon
     control.Check();
     control.Progress("lut", ++offset, total, 0.0);
     if (l.model == "ggx_dfg") {
-      DfgLutOptions o;
-      o.width = l.width;
-      o.height = l.height;
-      extras->dfg = BakeDfgLut(o, &context.executor);
+      extras->dfg = context.luts->Dfg(l.width, l.height, &context.executor);
     } else {
-      extras->ambient =
-          BakeAmbientBrdf(AmbientBrdfAxes{}, HemisphereQuadrature{}, &context.executor);
+      extras->ambient = context.luts->AmbientBrdf(&context.executor);
     }
   }
   if (!extras->plan.luts.empty()) merged.timings_ms["luts"] = MsSince(t0);

@@ -395,5 +395,27 @@ TEST(AmbientBrdf, TableBoundedVolumeExactAndWritable) {
   EXPECT_EQ(img.Pixel(7, 12 + 5)[1], slices[n + k]);
 }
 
+// A context's memo hands out exactly the table a fresh bake gives, once per size: later calls for
+// the same size return the stored table (equal bytes), another size is a table of its own.
+TEST(LutMemo, ServesTheBakedTablePerSize) {
+  LutMemo memo;
+  DfgLutOptions options;
+  options.width = 8;
+  options.height = 4;
+  const DfgLut fresh = BakeDfgLut(options);
+  for (int round = 0; round < 2; ++round) {
+    const DfgLut memoized = memo.Dfg(8, 4, nullptr);
+    ASSERT_EQ(memoized.width, 8);
+    ASSERT_EQ(memoized.height, 4);
+    EXPECT_EQ(memoized.a, fresh.a);
+    EXPECT_EQ(memoized.b, fresh.b);
+    EXPECT_EQ(memoized.e_avg, fresh.e_avg);
+  }
+  const DfgLut other = memo.Dfg(4, 8, nullptr);
+  EXPECT_EQ(other.width, 4);
+  EXPECT_EQ(other.height, 8);
+  EXPECT_NE(other.a, fresh.a);
+}
+
 }  // namespace
 }  // namespace probebake::engine

@@ -8,6 +8,8 @@
 #include <cmath>
 #include <filesystem>
 #include <numbers>
+#include <cstdlib>
+#include <fstream>
 #include <random>
 
 #include "engine/bake.h"
@@ -19,6 +21,8 @@
 #include "engine/reference.h"
 #include "service/spec_convert.h"
 #include "support/test_files.h"
+
+#include <nlohmann/json.hpp>
 
 namespace probebake {
 namespace {
@@ -374,6 +378,56 @@ TEST(PlanLookup, SeamlessBilinear) {
   const auto e = engine::SampleCubeSeamless(cube, d);
   EXPECT_NEAR(e[0], 2.0 + d.x, 0.02);
   EXPECT_NEAR(e[2], 2.0 + d.z, 0.02);
+}
+
+// Report (disabled: run by hand): the measured error of every level of a finished scene bake
+// against the float64 reference of its own lobe, with the lookup a seamless runtime does.
+//   PROBEBAKE_REPORT_BAKE=<output folder of `probebaked bake PROBE --spec SCENE`>
+//   PROBEBAKE_REPORT_PROBE=<PROBE>
+//   probebake_unit_tests --gtest_also_run_disabled_tests --gtest_filter='PlanReport.*'
+// The source is the probe resampled exactly as the bake did (the manifest's face size, default
+// sanitising). Mirror levels are the source itself and are left out.
+TEST(PlanReport, DISABLED_SceneLevelsAgainstTheReference) {
+  const char* bake_dir = std::getenv("PROBEBAKE_REPORT_BAKE");
+  const char* probe_path = std::getenv("PROBEBAKE_REPORT_PROBE");
+  if (bake_dir == nullptr || probe_path == nullptr) {
+    GTEST_SKIP() << "set PROBEBAKE_REPORT_BAKE and PROBEBAKE_REPORT_PROBE";
+  }
+  std::ifstream in(std::string(bake_dir) + "/manifest.json");
+  ASSERT_TRUE(in.good()) << bake_dir;
+  const nlohmann::json m = nlohmann::json::parse(in);
+  engine::InputOptions options;
+  options.face_size = m.at("probe").at("face_size").get<int>();
+  const engine::Probe probe =
+      engine::LoadProbe(testing::ReadBytes(probe_path), options, {}, probe_path);
+  const engine::SourceTexels src = engine::MakeSourceTexels(probe.cube);
+  const double budget = m.at("scene").value("error_budget", 0.0);
+  for (const nlohmann::json& level : m.at("specular").at("levels")) {
+    const nlohmann::json& k = level.at("kernel");
+    if (k.at("type") != "ggx") continue;
+    const std::string file = std::string(bake_dir) + "/" + level.at("file").get<std::string>();
+    engine::InputOptions stack;
+    stack.layout = engine::Layout::kCubeStack;
+    const engine::Probe baked = engine::LoadProbe(testing::ReadBytes(file), stack, {}, file);
+    const engine::ReferenceLobe lobe{engine::ReferenceKernel::kGgx, 0.0, k.at("alpha").get<double>()};
+    std::mt19937_64 rng(11);
+    std::normal_distribution<double> g;
+    double e2 = 0, r2 = 0;
+    for (int i = 0; i < 1500; ++i) {
+      glm::dvec3 d(g(rng), g(rng), g(rng));
+      d /= std::sqrt(d.x * d.x + d.y * d.y + d.z * d.z);
+      const auto ref = engine::ReferenceFilterAt(src, lobe, d);
+      const auto got = engine::SampleCubeSeamless(baked.cube, d);
+      for (int c = 0; c < 3; ++c) {
+        e2 += (got[c] - ref[c]) * (got[c] - ref[c]);
+        r2 += ref[c] * ref[c];
+      }
+    }
+    const double error = std::sqrt(e2 / r2);
+    std::printf("%s: roughness %.4f, face %d, relative RMS %.3g (budget %.3g)\n",
+                level.at("file").get<std::string>().c_str(), k.at("roughness").get<double>(),
+                level.at("size").get<int>(), error, budget);
+  }
 }
 
 }  // namespace
