@@ -211,52 +211,13 @@ int Conclude(v1::ProbeBake::Stub& stub, const StreamResult& r, const CommonOptio
 }  // namespace
 
 int RunBake(const CommonOptions& common, const BakeOptions& options, InterruptWatcher& interrupt) {
-  v1::BakeRequest request;
-  if (grpc::Status s = ParseSpec(options.spec, request.mutable_spec()); !s.ok()) return Report(s);
-  std::vector<LocalBlob> blobs;
-  try {
-    CheckOutputFolder(options.out);
-    for (const std::string& f : ProbeFiles(options.probe)) blobs.push_back(ReadLocalBlob(f));
-  } catch (const IoError& e) {
-    std::fprintf(stderr, "probebake: error [io]: %s\n", e.what());
-    return fs::exists(options.probe) ? kExitIo : kExitBadInput;
+  v1::BakeSpec spec;
+  if (grpc::Status s = ParseSpec(options.spec, &spec); !s.ok()) return Report(s);
+  const BakeOutcome outcome = BakeWithSpec(common, options, spec, interrupt);
+  if (outcome.exit_code == kExitOk && !common.json) {
+    std::printf("%s/manifest.json\n", fs::absolute(options.out).lexically_normal().string().c_str());
   }
-  if (blobs.size() == 1) {
-    *request.mutable_probe() = blobs[0].digest;
-  } else {
-    for (const LocalBlob& b : blobs) *request.add_faces() = b.digest;
-  }
-  request.set_probe_name(fs::path(options.probe).filename().string().substr(0, 256));
-  std::vector<const LocalBlob*> pointers;
-  for (const LocalBlob& b : blobs) pointers.push_back(&b);
-
-  std::shared_ptr<grpc::Channel> channel;
-  try {
-    channel = Connect(ResolveServer(common.server), !common.quiet && !common.json);
-  } catch (const ConnectError& e) {
-    std::fprintf(stderr, "probebake: error [UNAVAILABLE]: %s\n", e.what());
-    return kExitUnavailable;
-  }
-  auto stub = v1::ProbeBake::NewStub(channel);
-  EventPrinter printer(EventPrinter::ChooseMode(common.json, common.quiet));
-  const auto deadline = Deadline(options.timeout_seconds);
-
-  StreamResult r;
-  for (int attempt = 0; attempt < 2; ++attempt) {
-    // Upload what the server lacks; a blob evicted between upload and Bake is sent again once.
-    if (grpc::Status s = UploadMissing(*stub, pointers, nullptr); !s.ok()) return Report(s);
-    grpc::ClientContext context;
-    if (deadline) context.set_deadline(*deadline);
-    interrupt.Arm([&context] { context.TryCancel(); });
-    auto reader = stub->Bake(&context, request);
-    r = ReadEvents(*reader, printer);
-    interrupt.Disarm();
-    if (!(r.status.error_code() == grpc::StatusCode::FAILED_PRECONDITION && r.job_id.empty()))
-      break;
-  }
-  ReattachIfLost(*stub, r, printer, deadline, interrupt);
-  if (interrupt.interrupted()) return CancelAfterInterrupt(*stub, r);
-  return Conclude(*stub, r, common, options.out);
+  return outcome.exit_code;
 }
 
 BakeOutcome BakeWithSpec(const CommonOptions& common, const BakeOptions& options,
@@ -300,6 +261,7 @@ BakeOutcome BakeWithSpec(const CommonOptions& common, const BakeOptions& options
   const auto deadline = Deadline(options.timeout_seconds);
   StreamResult r;
   for (int attempt = 0; attempt < 2; ++attempt) {
+    // Upload what the server lacks; a blob evicted between upload and Bake is sent again once.
     if (grpc::Status s = UploadMissing(*stub, pointers, nullptr); !s.ok()) return fail(s);
     grpc::ClientContext context;
     if (deadline) context.set_deadline(*deadline);

@@ -2,6 +2,7 @@
 // (CONVENTIONS.md, "The manifest") that describes them. Only requested outputs are computed.
 #pragma once
 
+#include <array>
 #include <map>
 #include <memory>
 #include <optional>
@@ -48,6 +49,15 @@ struct ErrorEstimate {
   double bound = 0.0;                   // documented bound of the profile
   std::string bound_source;             // where the bound is established
 };
+
+// The texels an error estimate samples: `count` of the 6 size^2 texels of a cube from a fixed
+// generator seeded by the size (the same bake gives the same manifest).
+std::vector<std::size_t> ErrorSampleTexels(int size, int count);
+
+// Fills `e.samples`, `e.value` and `e.max_texel` from the sampled `texels` of `out` and their
+// reference values `ref` (same order).
+void ScoreSampledTexels(const CubeMap& out, const std::vector<std::size_t>& texels,
+                        const std::vector<std::array<double, 3>>& ref, ErrorEstimate& e);
 
 struct SpecularLevelResult {
   CubeMap cube;
