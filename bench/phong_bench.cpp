@@ -69,7 +69,8 @@ int PhongBench(const std::vector<std::string>& probes, const std::vector<int>& f
       {Profile::kPhong, EdgeFixup::kBent},      {Profile::kPhong, EdgeFixup::kWarp},
       {Profile::kBentPhong, EdgeFixup::kNone},  {Profile::kBentPhong, EdgeFixup::kBlend2},
       {Profile::kBox, EdgeFixup::kNone},        {Profile::kBox, EdgeFixup::kBlend},
-      {Profile::kGaussian, EdgeFixup::kNone},   {Profile::kGaussian, EdgeFixup::kBlend2},
+      {Profile::kBox, EdgeFixup::kWarp},        {Profile::kGaussian, EdgeFixup::kNone},
+      {Profile::kGaussian, EdgeFixup::kBlend2}, {Profile::kGaussian, EdgeFixup::kWarp},
   };
   NullJobControl control;
   for (const std::string& path : probes) {
@@ -99,9 +100,10 @@ int PhongBench(const std::vector<std::string>& probes, const std::vector<int>& f
         const LevelFilterContext ctx{cube, &src, &device, ex, control, 1, 1, 0};
         (void)FilterSpecularLevel(warm, level, ctx);
       }
-      std::printf("%-11s %-7s %9s %9s %9s %9s | level 1 (face %d, p %.4g): %9s %9s %9s %9s %9s %9s "
-                  "%9s\n",
-                  "profile", "fixup", "chain_ms", "err_mean", "err_max", "err_1x1", face / 2, p[1],
+      std::printf("%-11s %-7s %9s %9s %9s %9s %9s | level 1 (face %d, p %.4g): %9s %9s %9s %9s "
+                  "%9s %9s %9s\n",
+                  "profile", "fixup", "chain_ms", "err_mean", "err_max", "err_1x1", "err/bound",
+                  face / 2, p[1],
                   "err", "S0_max", "S0_rms", "S1_max", "S1_rms", "gt_edge", "gt_inner");
       for (const Combo& combo : combos) {
         SpecularJob spec;
@@ -112,6 +114,12 @@ int PhongBench(const std::vector<std::string>& probes, const std::vector<int>& f
         if (combo.profile == Profile::kPhong || combo.profile == Profile::kBentPhong)
           spec.cutoff_epsilon = kDefaultPhongCutoffEpsilon;
         std::vector<CubeMap> out;
+        std::vector<double> bounds;
+        if (combo.profile == Profile::kBox || combo.profile == Profile::kGaussian) {
+          // Memoised per process (the same level spec asks again on every bake): warm it.
+          for (int m = 0; m < levels; ++m)
+            (void)PointLightBound(combo.profile, p[m], face >> m, face, combo.fixup, ex);
+        }
         const auto t0 = Clock::now();
         for (int m = 0; m < levels; ++m) {
           SpecularLevelJob level;
@@ -120,10 +128,12 @@ int PhongBench(const std::vector<std::string>& probes, const std::vector<int>& f
           level.kernel.exponent = p[m];
           const LevelFilterContext ctx{cube, &src, &device, ex, control, m + 1, levels,
                                        static_cast<std::size_t>(m)};
-          out.push_back(FilterSpecularLevel(spec, level, ctx).cube);
+          LevelFilterResult r = FilterSpecularLevel(spec, level, ctx);
+          out.push_back(std::move(r.cube));
+          bounds.push_back(r.error_estimate ? r.error_estimate->bound : 0.0);
         }
         const double ms = MsSince(t0);
-        double worst = 0, mean = 0, e1x1 = 0, e1 = 0;
+        double worst = 0, mean = 0, e1x1 = 0, e1 = 0, ratio = 0;
         SeamMetrics sm;
         GroundTruthSeamError gt;
         for (int m = 0; m < levels; ++m) {
@@ -132,6 +142,12 @@ int PhongBench(const std::vector<std::string>& probes, const std::vector<int>& f
           if ((face >> m) > 1) worst = std::max(worst, e);
           if ((face >> m) == 1) e1x1 = e;
           mean += e / levels;
+          // The recorded bound is on the filtered values, before the fix-up's value changes
+          // (blend / blend2, and any fix-up's six-face average of a 1x1 level).
+          const bool values_changed = combo.fixup == EdgeFixup::kBlend ||
+                                      combo.fixup == EdgeFixup::kBlend2 ||
+                                      (combo.fixup != EdgeFixup::kNone && (face >> m) == 1);
+          if (bounds[m] > 0.0 && !values_changed) ratio = std::max(ratio, e / bounds[m]);
           if (m == 1) {
             e1 = e;
             sm = MeasureSeams(out[m]);
@@ -144,9 +160,11 @@ int PhongBench(const std::vector<std::string>& probes, const std::vector<int>& f
           }
         }
         std::printf(
-            "%-11s %-7s %9.1f %9.2e %9.2e %9.2e | %*s %9.2e %9.2e %9.2e %9.2e %9.2e %9.2e %9.2e\n",
+            "%-11s %-7s %9.1f %9.2e %9.2e %9.2e %9.2e | %*s %9.2e %9.2e %9.2e %9.2e %9.2e %9.2e "
+            "%9.2e\n",
             std::string(ProfileName(combo.profile)).c_str(),
-            std::string(EdgeFixupName(combo.fixup)).c_str(), ms, mean, worst, e1x1, 27, "", e1,
+            std::string(EdgeFixupName(combo.fixup)).c_str(), ms, mean, worst, e1x1, ratio, 27, "",
+            e1,
             sm.s0, sm.s0_rms, sm.s1, sm.s1_rms, gt.near_max, gt.interior_max);
         std::fflush(stdout);
       }

@@ -4,14 +4,18 @@
 // 64x64x6 chains, S16-S28), the resolution-matched Phong chain of M = log2 S + 1 levels
 // (p_m = (N_m / 4)^2, lod.h PhongChainExponents, N_m = S >> m, every level filtered from the
 // S source) is baked by every profile and fix-up; per combination the bench prints
-//   - the wall time of the whole chain (filtering only, warm kernels, the device's source built
-//     once per S; the float64 reference for comparison);
+//   - the wall time of the whole chain (filtering and each level's error estimate, warm kernels,
+//     the device's source built once per S, box / gaussian's memoised PointLightBound warmed;
+//     the float64 reference for comparison);
 //   - the relative RMS against the float64 reference at the directions each level was filtered
-//     for, worst level, and its mean over levels;
-//   - the seam metrics of ibl-math.md 7.4 (seams.h MeasureSeams), S0 and S1 max and RMS, worst
-//     level of size >= 2;
-//   - the ground-truth seam error (seams.h MeasureSeamsAgainstReference) on level 2 (face S/4):
-//     max relative error of per-face bilinear lookups within 2 texels of an edge and inside.
+//     for: worst level of size >= 2, mean over levels, the 1x1 level, and the largest ratio of a
+//     level's error to the bound its bake recorded (error_estimate.bound: the profile's
+//     documented bound, or box / gaussian's PointLightBound of that level; levels whose values a
+//     fix-up changed after filtering are left out, 0 when none is left);
+//   - on level 1 (face S/2): its error, the seam metrics of ibl-math.md 7.4 (seams.h
+//     MeasureSeams), S0 and S1 max and RMS, and the ground-truth seam error (seams.h
+//     MeasureSeamsAgainstReference): max relative error of per-face bilinear lookups within 2
+//     texels of an edge and inside.
 // The table of docs/phong.md is this output for tests/data/*.exr:
 //   probebake_bench --skip-startup --phong tests/data/studio.exr tests/data/sunset.exr
 #pragma once

@@ -10,6 +10,8 @@
 #include <sstream>
 #include <thread>
 
+#include <nlohmann/json.hpp>
+
 #include "cli/blobs.h"
 #include "cli/connection.h"
 #include "cli/events.h"
@@ -188,11 +190,22 @@ int CancelAfterInterrupt(v1::ProbeBake::Stub& stub, const StreamResult& r) {
   return kExitCancelled;
 }
 
+// The manifest's warnings (outputs whose measured error is over their bound), on stderr.
+void PrintManifestWarnings(const std::string& manifest_json) {
+  const nlohmann::json m = nlohmann::json::parse(manifest_json, nullptr, false);
+  if (!m.is_object() || !m.contains("warnings") || !m["warnings"].is_array()) return;
+  for (const nlohmann::json& w : m["warnings"]) {
+    if (!w.is_string()) continue;
+    std::fprintf(stderr, "probebake: warning: %s\n", w.get<std::string>().c_str());
+  }
+}
+
 // The outcome of a finished stream: writes the outputs or reports the failure.
 int Conclude(v1::ProbeBake::Stub& stub, const StreamResult& r, const CommonOptions& common,
              const std::string& out) {
   if (r.done && r.status.ok()) {
     const int rc = WriteOutputs(stub, *r.done, out);
+    if (rc == kExitOk) PrintManifestWarnings(r.done->manifest_json());
     if (rc == kExitOk && !common.json) {
       std::printf("%s/manifest.json\n", fs::absolute(out).lexically_normal().string().c_str());
     }

@@ -336,9 +336,22 @@ nlohmann::json EstimateJson(const ErrorEstimate& e) {
                       {"bound", e.bound},
                       {"bound_source", e.bound_source},
                       {"samples", e.samples}};
-  if (e.value) j["value"] = *e.value;
+  if (e.value) {
+    j["value"] = *e.value;
+    j["within_bound"] = *e.value <= e.bound;
+  }
   if (e.max_texel) j["max_texel"] = *e.max_texel;
   return j;
+}
+
+// "where: measured ... over its bound ..." when an estimate exceeds its documented bound.
+void WarnIfOverBound(const std::optional<ErrorEstimate>& e, const std::string& where,
+                     nlohmann::json& warnings) {
+  if (!e || !e->value || *e->value <= e->bound) return;
+  char text[160];
+  std::snprintf(text, sizeof text, ": measured error %.3g (%s, %d texels) is over its bound %.3g",
+                *e->value, e->metric.c_str(), e->samples, e->bound);
+  warnings.push_back(where + text + " (" + e->bound_source + ")");
 }
 
 nlohmann::json ShJson(const ShCoefficients& sh) {
@@ -405,6 +418,14 @@ nlohmann::json WriteBakeOutputs(const BakeResult& result, const std::string& dir
                      {"levels", levels}};
     m["specular"]["lod"] = SpecularLodManifest(*job.specular, result.specular);  // phong_bake.h
   }
+  nlohmann::json warnings = nlohmann::json::array();
+  WarnIfOverBound(result.irradiance_error, "irradiance", warnings);
+  WarnIfOverBound(result.sh_error, "sh", warnings);
+  for (std::size_t i = 0; i < result.specular.size(); ++i) {
+    WarnIfOverBound(result.specular[i].error_estimate,
+                    "specular.levels[" + std::to_string(i) + "]", warnings);
+  }
+  if (!warnings.empty()) m["warnings"] = warnings;
   if (job.outputs) m["containers"] = WriteContainers(result, dir);  // containers/containers.h
   if (result.preview) m["preview"] = WritePreviewOutputs(*result.preview, dir);  // preview.h
   if (job.pixel == PixelType::kHalf) m["half_clamped"] = half_clamped;

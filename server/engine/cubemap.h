@@ -4,6 +4,7 @@
 // vertical stack file, so a CubeMap's texel array is that image's pixel array.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <span>
 #include <vector>
@@ -62,6 +63,11 @@ std::vector<double> FaceSolidAngles(int size);
 
 // Unit directions of every texel of the cube, texel order of CubeMap (6 * S * S).
 std::vector<glm::dvec3> CubeDirections(int size);
+
+// A seamless bilinear lookup: per-face bilinear between texel centres, where a neighbour texel
+// lies beyond the face edge it is the texel of the adjacent face containing the direction of that
+// virtual texel centre (what seamless cube filtering fetches).
+std::array<double, 3> SampleCubeSeamless(const CubeMap& level, const glm::dvec3& d);
 
 // Solid-angle-weighted 2x2 reduction: each output texel is the Omega-weighted mean of its four
 // children, so the integral of the map over every output texel is preserved. Needs an even size.

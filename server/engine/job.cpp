@@ -140,14 +140,6 @@ void Resolve(Job& job, int probe_face_size, bool opencl) {
                       "specular.profile: \"" + std::string(ProfileName(spec.profile)) +
                           "\" filters the phong and blinn lobes only (lobe is \"ggx\")");
   }
-  if ((spec.profile == Profile::kBox || spec.profile == Profile::kGaussian) &&
-      (spec.edge_fixup == EdgeFixup::kBent || spec.edge_fixup == EdgeFixup::kWarp)) {
-    throw EngineError(ErrorCode::kInvalidSpec,
-                      "specular.edge_fixup: \"" + std::string(EdgeFixupName(spec.edge_fixup)) +
-                          "\" moves the output directions, which \"" +
-                          std::string(ProfileName(spec.profile)) +
-                          "\" cannot follow (use none, blend or blend2 with it)");
-  }
   if (spec.profile == Profile::kBentPhong &&
       (spec.edge_fixup == EdgeFixup::kBent || spec.edge_fixup == EdgeFixup::kWarp)) {
     throw EngineError(ErrorCode::kInvalidSpec,

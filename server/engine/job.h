@@ -170,8 +170,9 @@ Profile DefaultSpecularProfile(Lobe lobe, bool opencl);
 // p > top_size^2, is the source itself ("type": "mirror"; docs/phong.md).
 bool PhongLevelIsMirror(double exponent, int top_size);
 
-// The box profile's level size: the box chain holds p_m = N_m^2 (lod.h BoxChainExponents), so
-// N = 2^round(log2 sqrt(p)), clamped to [1, max_size].
+// The box profile's level size N = 2^round(log2 sqrt(p)), clamped to [1, max_size]: the lobe's
+// variance 1 / p then lies between those of the level's own box reduction, 1 / (3 N^2), and of its
+// halving read at N, 4 / N^2, the two mips BoxProfileLevel (phong_bake.h) blends.
 int BoxLevelSizeForExponent(double p, int max_size);
 
 // Fills the defaults that depend on the probe's face size and turns each level into its kernel.

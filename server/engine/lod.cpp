@@ -35,16 +35,6 @@ std::vector<double> PhongChainExponents(int top_size, int level_count) {
   return p;
 }
 
-std::vector<double> BoxChainExponents(int top_size, int level_count) {
-  CheckChain(top_size, static_cast<std::size_t>(std::max(level_count, 0)));
-  std::vector<double> p(level_count);
-  for (int m = 0; m < level_count; ++m) {
-    const double n = std::ldexp(static_cast<double>(top_size), -m);
-    p[m] = n * n;
-  }
-  return p;
-}
-
 double WithBilinearReconstruction(double p, int face_size) {
   const double d = 2.0 / face_size;
   return 1.0 / (1.0 / p + d * d / 6.0);

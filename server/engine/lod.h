@@ -22,7 +22,7 @@
 //      * a*(p) = m + t*(p) is regressed (least squares over log-spaced p) on the talk's form
 //        a = log2 w - k log2 p + c; the residual max |a - a*| (in levels) is kept with the fit.
 //    FitResolutionMatchedLod does this for any list of level exponents (so also for a spec's own
-//    levels, or for the box chain with its variance-matched exponents BoxChainExponents).
+//    levels; a box level holds its exponent by construction, phong_bake.h BoxProfileLevel).
 // 2. Gloss chain (ModifiedCubeMapGen / cmft): level m of M holds p_m = 2^(GS g_m + GB),
 //    g_m = 1 - m / (M - 1); the shader inverse is a(x) = (M - 1)(1 - (log2 x - GB) / GS). When the
 //    chain is indexed by Blinn shininess the level holds the Phong exponent fitted to
@@ -46,10 +46,6 @@ double PhongLobeInner(double p, double q);
 
 // The exponents of the engine's resolution-matched Phong chain: p_m = (N_m / 4)^2.
 std::vector<double> PhongChainExponents(int top_size, int level_count);
-// The box chain (each level a solid-angle box reduction of the source, the talk's S18 profile),
-// variance-matched: box D^2/12 + bilinear D^2/6 = D^2/4 per axis, D = 2/N_m, so p_m = N_m^2.
-// These already include the reconstruction; FitResolutionMatchedLod must not widen them again.
-std::vector<double> BoxChainExponents(int top_size, int level_count);
 // The exponent with the bilinear reconstruction of a level of face size n: 1/(1/p + (2/n)^2/6).
 double WithBilinearReconstruction(double p, int face_size);
 

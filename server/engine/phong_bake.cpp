@@ -1,7 +1,13 @@
 #include "engine/phong_bake.h"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
+#include <limits>
+#include <numbers>
+#include <tuple>
+#include <mutex>
+#include <map>
 #include <glm/geometric.hpp>
 
 #include "engine/errors.h"
@@ -18,11 +24,10 @@ constexpr int kErrorSamples = 32;
 // Documented bounds of the GGX and brute-force paths (bake.cpp; the same tests establish them).
 constexpr double kHierarchicalGgxBound = 5e-3;
 constexpr double kBruteForceBound = 1e-4;
-
-bool MovesDirections(const SpecularJob& spec) {
-  return spec.profile == Profile::kBentPhong || spec.edge_fixup == EdgeFixup::kBent ||
-         spec.edge_fixup == EdgeFixup::kWarp;
-}
+// Where PointLightBound puts its lights on face 0, in face fractions (u, v): a grid over the
+// face's fundamental triangle 0 < u <= v <= 1/2 (the profiles share the face's eight symmetries),
+// from the edge (0.003) and the corner to the centre, where every coarser mip has a texel corner.
+constexpr std::array<double, 5> kSpotGrid = {0.003, 0.125, 0.25, 0.375, 0.5};
 
 void CheckDivides(const CubeMap& source, int size, std::size_t index, const char* what) {
   if (size > source.size || source.size % size != 0) {
@@ -69,6 +74,16 @@ CubeMap FromLanes(int size, const std::vector<std::array<double, 3>>& v) {
   return out;
 }
 
+// A cube of face `size` whose texel t is the seamless bilinear read of `cube` at directions[t].
+CubeMap SampleCubeAt(const CubeMap& cube, int size, const std::vector<glm::dvec3>& directions) {
+  CubeMap out(size);
+  for (std::size_t t = 0; t < directions.size(); ++t) {
+    const auto v = SampleCubeSeamless(cube, directions[t]);
+    for (int c = 0; c < 3; ++c) out.texels[t * 3 + c] = static_cast<float>(v[c]);
+  }
+  return out;
+}
+
 opencl::DeviceSource& Device(const LevelFilterContext& ctx, Profile profile) {
   if (!ctx.device) {
     throw EngineError(ErrorCode::kDevice, "specular.profile: \"" +
@@ -95,38 +110,153 @@ std::vector<glm::dvec3> SpecularFilterDirections(const SpecularJob& spec, int si
   return {};
 }
 
-CubeMap GaussianProfileLevel(const CubeMap& source, double p, int size, Executor& executor) {
+CubeMap GaussianProfileLevel(const CubeMap& source, double p, int size, Executor& executor,
+                             const std::vector<glm::dvec3>& directions) {
   const int w = source.size % (2 * size) == 0 ? 2 * size : size;
   const CubeMap base = ReduceTo(source, w);
-  // Lobe standard deviation 1 / sqrt(p) rad over a texel of 2 / W rad at the face centre.
-  const double sigma = p > 0.0 ? w / (2.0 * std::sqrt(p)) : 1e9;
+  // The lobe's variance 1 / p (rad^2 per axis at the face centre), less what the final step adds
+  // (the box of the reduction to the level's texels, 1 / (3 N^2); or, at moved directions, the
+  // tent of the bilinear read of the W face, (2 / W)^2 / 6), over a texel of 2 / W rad.
+  const double last = directions.empty() ? 1.0 / (3.0 * size * size) : 4.0 / (6.0 * w * w);
+  const double var = std::max(0.0, (p > 0.0 ? 1.0 / p : 1e18) - last);
+  const double sigma = std::sqrt(var) * w / 2.0;
   const int radius = std::clamp(static_cast<int>(std::ceil(3.0 * sigma)), 0, w - 1);
   std::vector<double> taps(static_cast<std::size_t>(radius) + 1);
-  for (int k = 0; k <= radius; ++k) taps[k] = std::exp(-0.5 * k * k / (sigma * sigma));
-  CubeMap tmp(w), out(w);
-  // Rows then columns; taps outside the face are clamped to the edge texel (per face: seams).
-  const auto pass = [&](const CubeMap& in, CubeMap& dst, bool along_i) {
+  for (int k = 0; k <= radius; ++k)
+    taps[k] = sigma > 0.0 ? std::exp(-0.5 * k * k / (sigma * sigma)) : (k == 0 ? 1.0 : 0.0);
+  // Normalised convolution with the texels' solid angles: blur(L Omega) / blur(Omega), both
+  // separable, taps beyond the face dropped (per face: the profile's seams stay). Weighting by
+  // Omega removes the talk's "error in Dw"; dropping the outside taps keeps an edge texel from
+  // counting several times.
+  const std::vector<double> omega = FaceSolidAngles(w);
+  const std::size_t face_texels = static_cast<std::size_t>(w) * w;
+  std::vector<double> a(6 * face_texels * 4), b(a.size());
+  std::array<bool, 6> live{};  // a face that is zero stays zero (PointLightBound lights one)
+  for (int f = 0; f < 6; ++f)
+    for (std::size_t t = 0; t < face_texels; ++t) {
+      const float* v = &base.texels[(f * face_texels + t) * 3];
+      double* o = &a[(f * face_texels + t) * 4];
+      for (int c = 0; c < 3; ++c) o[c] = v[c] * omega[t];
+      o[3] = omega[t];
+      live[f] = live[f] || v[0] != 0.0f || v[1] != 0.0f || v[2] != 0.0f;
+    }
+  const auto pass = [&](const std::vector<double>& in, std::vector<double>& dst, bool along_i) {
     executor.ParallelFor(std::size_t{6} * w, 4, [&](std::size_t lo, std::size_t hi) {
       for (std::size_t row = lo; row < hi; ++row) {
-        const int f = static_cast<int>(row / w), line = static_cast<int>(row % w);
+        const std::size_t f = row / w, line = row % w;
+        if (!live[f]) continue;
+        const auto at = [&](int x) {
+          return (f * face_texels + (along_i ? line * w + x : x * w + line)) * 4;
+        };
         for (int x = 0; x < w; ++x) {
-          double acc[3] = {0, 0, 0}, wsum = 0.0;
-          for (int k = -radius; k <= radius; ++k) {
-            const int y = std::clamp(x + k, 0, w - 1);
-            const double t = taps[static_cast<std::size_t>(std::abs(k))];
-            const float* s = along_i ? in.Texel(f, y, line) : in.Texel(f, line, y);
-            for (int c = 0; c < 3; ++c) acc[c] += t * s[c];
-            wsum += t;
+          double acc[4] = {0, 0, 0, 0};
+          for (int y = std::max(0, x - radius); y <= std::min(w - 1, x + radius); ++y) {
+            const double t = taps[static_cast<std::size_t>(std::abs(y - x))];
+            const double* s = &in[at(y)];
+            for (int c = 0; c < 4; ++c) acc[c] += t * s[c];
           }
-          float* o = along_i ? dst.Texel(f, x, line) : dst.Texel(f, line, x);
-          for (int c = 0; c < 3; ++c) o[c] = static_cast<float>(acc[c] / wsum);
+          double* o = &dst[at(x)];
+          for (int c = 0; c < 4; ++c) o[c] = acc[c];
         }
       }
     });
   };
-  pass(base, tmp, true);
-  pass(tmp, out, false);
-  return ReduceTo(out, size);
+  pass(a, b, true);
+  pass(b, a, false);
+  CubeMap out(w);
+  for (std::size_t t = 0; t < 6 * face_texels; ++t) {
+    if (!live[t / face_texels]) continue;
+    for (int c = 0; c < 3; ++c)
+      out.texels[t * 3 + c] = static_cast<float>(a[t * 4 + c] / a[t * 4 + 3]);
+  }
+  if (directions.empty()) return ReduceTo(out, size);
+  return SampleCubeAt(out, size, directions);
+}
+
+CubeMap BoxProfileLevel(const CubeMap& source, double p, int size,
+                        const std::vector<glm::dvec3>& directions) {
+  // The box mips that can be read at this size: the level's own reduction, then halvings of it.
+  std::vector<int> mips = {size};
+  while (mips.back() % 2 == 0) mips.push_back(mips.back() / 2);
+  // Per-axis variance at the face centre of each mip as read here (box 1 / (3 m^2); read by a
+  // bilinear upsample, or at moved directions, plus its tent (2 / m)^2 / 6: 1 / m^2 in all).
+  const auto direct = [&](int m) { return m == size && directions.empty(); };
+  const auto variance = [&](int m) {
+    return direct(m) ? 1.0 / (3.0 * m * m) : 1.0 / (static_cast<double>(m) * m);
+  };
+  const auto read = [&](int m) {
+    CubeMap mip = ReduceTo(source, m);
+    if (direct(m)) return mip;
+    return SampleCubeAt(mip, size, directions.empty() ? CubeDirections(size) : directions);
+  };
+  const double target = p > 0.0 ? 1.0 / p : std::numeric_limits<double>::infinity();
+  if (target <= variance(mips.front())) return read(mips.front());
+  if (target >= variance(mips.back())) return read(mips.back());
+  std::size_t k = 0;
+  while (variance(mips[k + 1]) < target) ++k;
+  // The trilinear blend of the two mips whose variances bracket 1 / p: a mixture of two
+  // centred kernels has the weighted sum of their variances.
+  const double vf = variance(mips[k]), vc = variance(mips[k + 1]);
+  const double wc = (target - vf) / (vc - vf);
+  CubeMap out = read(mips[k]);
+  const CubeMap coarse = read(mips[k + 1]);
+  for (std::size_t t = 0; t < out.texels.size(); ++t) {
+    out.texels[t] = static_cast<float>((1.0 - wc) * out.texels[t] + wc * coarse.texels[t]);
+  }
+  return out;
+}
+
+double PointLightBound(Profile profile, double p, int size, int source_size, EdgeFixup fixup,
+                       Executor& executor) {
+  if (profile != Profile::kBox && profile != Profile::kGaussian) {
+    throw EngineError(ErrorCode::kInternal, "PointLightBound: box or gaussian only");
+  }
+  // The finest resolution the profile reads (a light inside one of its texels is reduced to
+  // that texel whatever the source size): the level itself (box), the blur's face W (gaussian).
+  const int t = profile == Profile::kGaussian && source_size % (2 * size) == 0 ? 2 * size : size;
+  // Only bent / warp change what the bound sees (blend / blend2 act after it).
+  const bool moves = fixup == EdgeFixup::kBent || fixup == EdgeFixup::kWarp;
+  // A pure function of its arguments, asked again for every bake of the same level: memoised.
+  using Key = std::tuple<Profile, double, int, int, EdgeFixup>;
+  static std::mutex memo_mutex;
+  static std::map<Key, double> memo;
+  const Key key{profile, p, size, t, moves ? fixup : EdgeFixup::kNone};
+  {
+    const std::lock_guard lock(memo_mutex);
+    if (const auto it = memo.find(key); it != memo.end()) return it->second;
+  }
+  const std::vector<glm::dvec3> directions =
+      moves ? FixupFilterDirections(fixup, size) : std::vector<glm::dvec3>{};
+  const double norm = (p + 1.0) / (2.0 * std::numbers::pi);
+  const std::vector<glm::dvec3> out_dirs = directions.empty() ? CubeDirections(size) : directions;
+  double worst = 0.0;
+  std::vector<std::array<double, 2>> spots;
+  for (std::size_t a = 0; a < kSpotGrid.size(); ++a)
+    for (std::size_t b = a; b < kSpotGrid.size(); ++b) spots.push_back({kSpotGrid[a], kSpotGrid[b]});
+  for (const auto& [u, v] : spots) {
+    // The light at the spot; the profile sees it in the texel that holds it (its reduction of
+    // any finer source puts it there).
+    const glm::dvec3 l = glm::normalize(FaceCoordsToVector(0, 2.0 * u - 1.0, 2.0 * v - 1.0));
+    const int i = std::min(t - 1, static_cast<int>(u * t));
+    const int j = std::min(t - 1, static_cast<int>(v * t));
+    CubeMap light(t);
+    const float radiance = static_cast<float>(1.0 / TexelSolidAngle(i, j, t));
+    for (int c = 0; c < 3; ++c) light.Texel(0, i, j)[c] = radiance;
+    const CubeMap out = profile == Profile::kBox
+                            ? BoxProfileLevel(light, p, size, directions)
+                            : GaussianProfileLevel(light, p, size, executor, directions);
+    double e2 = 0.0, r2 = 0.0;
+    for (std::size_t k = 0; k < out_dirs.size(); ++k) {
+      const double ref = norm * std::pow(std::max(0.0, glm::dot(out_dirs[k], l)), p);
+      const double d = out.texels[k * 3] - ref;
+      e2 += d * d;
+      r2 += ref * ref;
+    }
+    if (r2 > 0.0) worst = std::max(worst, std::sqrt(e2 / r2));
+  }
+  const std::lock_guard lock(memo_mutex);
+  memo.emplace(key, worst);
+  return worst;
 }
 
 LevelFilterResult FilterSpecularLevel(const SpecularJob& spec, const SpecularLevelJob& level,
@@ -134,21 +264,16 @@ LevelFilterResult FilterSpecularLevel(const SpecularJob& spec, const SpecularLev
   LevelFilterResult r;
   const int size = *level.size;
   const LevelKernel& k = level.kernel;
+  const std::vector<glm::dvec3> dirs = SpecularFilterDirections(spec, size);
   if (k.type == LevelKernel::Type::kMirror) {
     CheckDivides(ctx.source, size, ctx.index, "a mirror level's");
     r.cube = ReduceTo(ctx.source, size);
+    // bent / warp: the source at the moved directions (seamless bilinear).
+    if (!dirs.empty()) r.cube = SampleCubeAt(r.cube, size, dirs);
     ApplyEdgeFixup(r.cube, spec.edge_fixup);
     return r;
   }
   const ReferenceLobe lobe = LobeForLevel(k);
-  const std::vector<glm::dvec3> dirs = SpecularFilterDirections(spec, size);
-  if (MovesDirections(spec) && (spec.profile == Profile::kBox || spec.profile == Profile::kGaussian)) {
-    throw EngineError(ErrorCode::kInvalidSpec,
-                      "specular.edge_fixup: \"" + std::string(EdgeFixupName(spec.edge_fixup)) +
-                          "\" moves output directions, which the \"" +
-                          std::string(ProfileName(spec.profile)) +
-                          "\" profile cannot (use none, blend or blend2)");
-  }
   switch (spec.profile) {
     case Profile::kReference: {
       if (!ctx.texels) throw EngineError(ErrorCode::kInternal, "reference level without texels");
@@ -193,17 +318,18 @@ LevelFilterResult FilterSpecularLevel(const SpecularJob& spec, const SpecularLev
       break;
     }
     case Profile::kBox:
-      CheckDivides(ctx.source, size, ctx.index, "a box level's");
-      r.cube = ReduceTo(ctx.source, size);
-      r.error_estimate = Measure(ctx, lobe, r.cube, dirs, kBoxProfileBound,
-                                 "tests/unit/phong_profiles_test.cpp, docs/phong.md");
+    case Profile::kGaussian: {
+      const bool box = spec.profile == Profile::kBox;
+      CheckDivides(ctx.source, size, ctx.index, box ? "a box level's" : "a gaussian level's");
+      r.cube = box ? BoxProfileLevel(ctx.source, k.exponent, size, dirs)
+                   : GaussianProfileLevel(ctx.source, k.exponent, size, ctx.executor, dirs);
+      const double bound = PointLightBound(spec.profile, k.exponent, size, ctx.source.size,
+                                           spec.edge_fixup, ctx.executor);
+      r.error_estimate =
+          Measure(ctx, lobe, r.cube, dirs, bound,
+                  "this level's point-light worst case (phong_bake.h PointLightBound)");
       break;
-    case Profile::kGaussian:
-      CheckDivides(ctx.source, size, ctx.index, "a gaussian level's");
-      r.cube = GaussianProfileLevel(ctx.source, k.exponent, size, ctx.executor);
-      r.error_estimate = Measure(ctx, lobe, r.cube, dirs, kGaussianProfileBound,
-                                 "tests/unit/phong_profiles_test.cpp, docs/phong.md");
-      break;
+    }
     case Profile::kDefault:
       throw EngineError(ErrorCode::kInternal, "FilterSpecularLevel: unresolved profile");
   }
@@ -231,11 +357,8 @@ nlohmann::json SpecularLodManifest(const SpecularJob& spec,
   }
   const int top = levels[0].cube.size;
   if (chain) {
-    const bool box = spec.profile == Profile::kBox;
-    const std::vector<double> fit_p = box ? BoxChainExponents(top, m) : p;
-    nlohmann::json j = FitResolutionMatchedLod(top, fit_p, !box).ToManifest();
-    j["fit"] = box ? "box chain, p_m = N_m^2 (variance-matched, bilinear included)"
-                   : "the levels' exponents, widened by bilinear reconstruction";
+    nlohmann::json j = FitResolutionMatchedLod(top, p, true).ToManifest();
+    j["fit"] = "the levels' exponents, widened by bilinear reconstruction";
     return j;
   }
   nlohmann::json table = nlohmann::json::array();

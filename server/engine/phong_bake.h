@@ -7,18 +7,25 @@
 //   bent_phong  the same kernel at bent output directions (edge_fixup.h BentTexelDirection) with
 //               kBentPhongOptions, the fraction of the talk's target angle chosen by the seam
 //               metric and the error (docs/phong.md, "bent_phong").
-//   box         the solid-angle box reduction of the source to N (cubemap.h ReduceTo), the talk's
-//               box chain (S18): level m holds p_m = N_m^2 (lod.h BoxChainExponents), whatever
-//               was asked; the default size is BoxLevelSizeForExponent.
+//   box         the box chain (S18) read at this level's exponent: the solid-angle box
+//               reductions of the source to N, N/2, N/4, ... (each read at N with a seamless
+//               bilinear upsample), blended between the two whose variance brackets the lobe's
+//               1 / p (BoxProfileLevel), i.e. what a trilinear lookup of the box chain at the LOD
+//               of p returns. The default size is BoxLevelSizeForExponent.
 //   gaussian    per-face separable Gaussian blur of the source reduced to W = 2N (or N where 2N
-//               does not divide N0), clamped at each face's edges (seams and all), then reduced
-//               to N. The blur's standard deviation is the Phong lobe's, 1 / sqrt(p) radians, in
-//               face texels at the face centre: sigma = W / (2 sqrt(p)); taps to 3 sigma.
+//               does not divide N0), as a normalised convolution with the texels' solid angles
+//               (blur(L Omega) / blur(Omega), taps beyond the face dropped: seams and all), then
+//               reduced to N. The blur's variance is the Phong lobe's 1 / p (rad^2 at the face
+//               centre) less the final reduction's box 1 / (3 N^2); taps to 3 sigma.
+//   The bound of a box or gaussian level is derived per level (PointLightBound): neither
+//   approximates the Phong kernel to a fixed error (the talk, S18: "not even an approximation");
+//   both are exact in variance, not in shape, and blur within a face only.
 // Mirror levels (the mirror rule, job.h PhongLevelIsMirror, or GGX roughness 0) are the source
-// reduced to N. Edge fix-ups (edge_fixup.h): bent and warp filter at FixupFilterDirections (the
-// reference, brute_force, hierarchical and phong profiles; box and gaussian have no direction
-// to move and refuse them, as bent_phong does); every level then gets ApplyEdgeFixup, the value
-// part (blend / blend2, and the six-face average of a 1x1 level).
+// reduced to N (read at the moved directions under bent / warp). Edge fix-ups (edge_fixup.h): bent
+// and warp filter at FixupFilterDirections (every profile but bent_phong, which bends its own:
+// box reads its mips there, gaussian its blurred faces, both seamless bilinear); every level
+// then gets ApplyEdgeFixup, the value part (blend / blend2, and the six-face average of a 1x1
+// level).
 //
 // error_estimate: per approximate level, against the float32 brute force (within 1e-4 of the
 // reference) on 32 sampled texels at the directions the level was filtered for, before the
@@ -47,11 +54,9 @@ class DeviceSource;
 // The bent_phong profile's fraction of the talk's target angle 2 A_c (edge_fixup.h BentOptions).
 inline constexpr BentOptions kBentPhongOptions = kBentTriAce;
 
-// Documented bounds of the Phong-family profiles (relative RMS against the reference; each is
-// the limit tests/unit/opencl_phong_test.cpp or phong_profiles_test.cpp enforces).
+// Documented bound of the phong and bent_phong profiles (relative RMS against the reference; the
+// limit tests/unit/opencl_phong_test.cpp enforces). Box and gaussian: PointLightBound.
 inline constexpr double kPhongProfileBound = 2e-3;
-inline constexpr double kBoxProfileBound = 0.5;
-inline constexpr double kGaussianProfileBound = 0.5;
 
 // True when FilterSpecularLevel must bake this level (a Phong-family profile or a fix-up).
 bool HandlesSpecularLevel(const SpecularJob& spec);
@@ -80,13 +85,33 @@ LevelFilterResult FilterSpecularLevel(const SpecularJob& spec, const SpecularLev
 // (texel centres unless bent / warp / bent_phong).
 std::vector<glm::dvec3> SpecularFilterDirections(const SpecularJob& spec, int size);
 
-// Per-face Gaussian blur (the gaussian profile) of `source` to face size `size`.
-CubeMap GaussianProfileLevel(const CubeMap& source, double p, int size, Executor& executor);
+// Per-face Gaussian blur (the gaussian profile) of `source` to face size `size`; with
+// `directions` (one per texel: bent / warp) the blurred face is read there (seamless bilinear)
+// instead of reduced.
+CubeMap GaussianProfileLevel(const CubeMap& source, double p, int size, Executor& executor,
+                             const std::vector<glm::dvec3>& directions = {});
+
+// The box profile's level of exponent p at face size `size` (which divides the source size);
+// with `directions` its mips are read there.
+CubeMap BoxProfileLevel(const CubeMap& source, double p, int size,
+                        const std::vector<glm::dvec3>& directions = {});
+
+// The derived bound of a box or gaussian level (exponent p, face size `size`, from a source of
+// face `source_size`): the largest relative RMS error over the level's texels, among point lights
+// at 15 spots of a face (a grid over its fundamental triangle, edge and corner to centre), of the
+// profile's level of that light against the exactly filtered light (p + 1) / 2pi max(0, d.l)^p.
+// A probe is a positive sum of such lights, whose errors partly cancel: the bundled probes and
+// the hard cases measure at most 0.81 of it (tests/unit/phong_profiles_test.cpp). The lights are
+// placed at the finest resolution the profile reads (what its reduction of any finer source
+// gives), so the bound depends on the source size only through the gaussian's W.
+// `fixup`: the level's edge fix-up (bent / warp move the directions it is filtered for). A pure
+// function of its arguments, memoised per process (a daemon computes it once per level spec).
+double PointLightBound(Profile profile, double p, int size, int source_size, EdgeFixup fixup,
+                       Executor& executor);
 
 // The manifest's "specular.lod" (lod.h, per profile): GGX levels UE4's roughness mapping; Phong /
 // Blinn levels that form a halving chain from level 0 the resolution-matched fit of their stored
-// exponents (box: of BoxChainExponents, without the bilinear widening it already includes);
-// other Phong / Blinn level sets an explicit per-level table. `levels` are the results' kernels
+// exponents; other Phong / Blinn level sets an explicit per-level table. `levels` are the results' kernels
 // and sizes in level order.
 nlohmann::json SpecularLodManifest(const SpecularJob& spec,
                                    const std::vector<SpecularLevelResult>& levels);

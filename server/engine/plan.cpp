@@ -766,33 +766,4 @@ void AppendSceneKeyText(const SceneJob& scene, std::string& t) {
   line("scene.profile", std::string(ProfileName(scene.profile)));
 }
 
-std::array<double, 3> SampleCubeSeamless(const CubeMap& level, const glm::dvec3& d) {
-  const int s = level.size;
-  const FaceCoords fc = VectorToFaceCoords(d);
-  const double x = (fc.sc + 1.0) * 0.5 * s - 0.5;
-  const double y = (fc.tc + 1.0) * 0.5 * s - 0.5;
-  const int i0 = static_cast<int>(std::floor(x)), j0 = static_cast<int>(std::floor(y));
-  const double fx = x - i0, fy = y - j0;
-  std::array<double, 3> out{0.0, 0.0, 0.0};
-  for (int dj = 0; dj <= 1; ++dj) {
-    for (int di = 0; di <= 1; ++di) {
-      const double w = (di ? fx : 1.0 - fx) * (dj ? fy : 1.0 - fy);
-      if (w == 0.0) continue;
-      const int i = i0 + di, j = j0 + dj;
-      const float* texel;
-      if (i >= 0 && i < s && j >= 0 && j < s) {
-        texel = level.Texel(fc.face, i, j);
-      } else {
-        // The virtual texel centre beyond the edge, on the adjacent face.
-        const glm::dvec3 v =
-            FaceCoordsToVector(fc.face, 2.0 * (i + 0.5) / s - 1.0, 2.0 * (j + 0.5) / s - 1.0);
-        const TexelAddress a = VectorToTexel(v, s);
-        texel = level.Texel(a.face, a.i, a.j);
-      }
-      for (int c = 0; c < 3; ++c) out[c] += w * texel[c];
-    }
-  }
-  return out;
-}
-
 }  // namespace probebake::engine

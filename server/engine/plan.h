@@ -49,7 +49,7 @@
 // there is marked `capped`: its error is then that of the source's own resolution). A tighter
 // budget therefore gives larger sizes (e_rel falls like 1 / S^2). The plan test bakes levels at
 // the planned sizes with the float64 reference and measures them at random directions with a
-// seamless bilinear lookup (SampleCubeSeamless).
+// seamless bilinear lookup (cubemap.h SampleCubeSeamless).
 //
 // Memory. Bytes are texel bytes: 6 S^2 x 3 channels x (4 float | 2 half) per level and the
 // irradiance cube, plus the LUTs (RGB float). A plan over `memory_budget_bytes` is an error that
@@ -179,10 +179,5 @@ std::string PlanText(const ScenePlan& plan);
 
 // The scene's lines of the cache key text (CanonicalKeyText, README "Cache key"), appended to t.
 void AppendSceneKeyText(const SceneJob& scene, std::string& t);
-
-// A seamless bilinear lookup: per-face bilinear between texel centres, where a neighbour texel
-// lies beyond the face edge it is the texel of the adjacent face containing the direction of that
-// virtual texel centre (what seamless cube filtering fetches).
-std::array<double, 3> SampleCubeSeamless(const CubeMap& level, const glm::dvec3& d);
 
 }  // namespace probebake::engine

@@ -11,6 +11,8 @@
 #include <memory>
 #include <sstream>
 
+#include <nlohmann/json.hpp>
+
 #include "cache/cache_key.h"
 #include "cache/device_identity_cache.h"
 #include "cache/result_cache.h"
@@ -132,12 +134,24 @@ int RunBakeCommand(const BakeCommandOptions& options) {
     std::unique_ptr<cache::ResultCache> results;
     if (!options.no_cache)
       results = std::make_unique<cache::ResultCache>(cache_dir, options.cache_max_bytes);
+    // The manifest's warnings (outputs measured over their bound), on stderr.
+    const auto print_warnings = [](const nlohmann::json& m) {
+      if (!m.is_object() || !m.contains("warnings")) return;
+      for (const nlohmann::json& w : m["warnings"]) {
+        if (!w.is_string()) continue;
+        std::fprintf(stderr, "probebaked: warning: %s\n", w.get<std::string>().c_str());
+      }
+    };
     // A hit is served from the outputs alone: publish them, print the manifest path.
     const auto serve_hit = [&](const std::string& hit_key,
                                const std::vector<cache::CachedFile>& files) {
       engine::PublishOutputDir(options.out, [&](const std::string& tmp) {
         for (const cache::CachedFile& f : files) WriteBytes(fs::path(tmp) / f.path, *f.bytes);
       });
+      for (const cache::CachedFile& f : files) {
+        if (f.path != "manifest.json") continue;
+        print_warnings(nlohmann::json::parse(*f.bytes, nullptr, false));
+      }
       // From reading the spec to the published folder (process start-up not included).
       if (!options.quiet)
         std::fprintf(stderr, "probebaked: cache hit %s (%.1f ms)\n", hit_key.c_str(), ms());
@@ -195,10 +209,12 @@ int RunBakeCommand(const BakeCommandOptions& options) {
     }
     const engine::BakeResult result = engine::Bake(probe, std::move(job), context, control);
     std::vector<cache::CachedFile> outputs;
+    nlohmann::json manifest;
     engine::PublishOutputDir(options.out, [&](const std::string& tmp) {
-      engine::WriteBakeOutputs(result, tmp);
+      manifest = engine::WriteBakeOutputs(result, tmp);
       if (results) outputs = ReadOutputs(tmp);
     });
+    print_warnings(manifest);
     if (results) {
       // The cache is an optimisation: a result it cannot take still is a successful bake.
       try {

@@ -72,6 +72,18 @@ TEST(OpenClBake, DefaultsAreTheFastProfilesWithErrorEstimates) {
   EXPECT_TRUE(m["sh"].contains("error_estimate"));
   EXPECT_FALSE(m["specular"]["levels"][0].contains("error_estimate"));
   EXPECT_TRUE(m["specular"]["levels"][1]["error_estimate"].contains("value"));
+  EXPECT_EQ(m["specular"]["levels"][1]["error_estimate"]["within_bound"], true);
+  EXPECT_FALSE(m.contains("warnings"));
+
+  // An estimate over its bound is marked and named in the manifest's warnings.
+  BakeResult over = r;
+  over.specular[2].error_estimate->value = 2.0 * over.specular[2].error_estimate->bound;
+  testing::ScratchDir dir2("opencl_bake_manifest_over");
+  const nlohmann::json w = WriteBakeOutputs(over, dir2.path());
+  EXPECT_EQ(w["specular"]["levels"][2]["error_estimate"]["within_bound"], false);
+  ASSERT_EQ(w["warnings"].size(), 1u);
+  EXPECT_EQ(w["warnings"][0].get<std::string>().rfind("specular.levels[2]: measured error", 0), 0u)
+      << w["warnings"][0];
 }
 
 TEST(OpenClBake, WithoutDeviceDefaultsAreReference) {

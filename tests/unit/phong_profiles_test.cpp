@@ -4,19 +4,25 @@
 // the float64 reference.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
+#include <numbers>
 #include <random>
 #include <set>
 #include <string>
+
+#include <glm/geometric.hpp>
 
 #include "engine/bake.h"
 #include "engine/cubemap.h"
 #include "engine/errors.h"
 #include "engine/executor.h"
+#include "engine/image.h"
 #include "engine/job.h"
 #include "engine/lod.h"
 #include "engine/phong_bake.h"
+#include "engine/probe.h"
 #include "engine/reference.h"
 #include "engine/seams.h"
 #include "engine/shininess.h"
@@ -49,10 +55,8 @@ TEST(PhongSpec, ProfilesAndFixupsAreSelectable) {
       EXPECT_EQ(ProfileName(j.specular->profile), profile);
       EXPECT_EQ(EdgeFixupName(j.specular->edge_fixup), fixup);
       const bool moves = std::string(fixup) == "bent" || std::string(fixup) == "warp";
-      const bool fixed_dirs = std::string(profile) == "box" || std::string(profile) == "gaussian" ||
-                              std::string(profile) == "bent_phong";
       const std::string err = SpecError(json);
-      if (moves && fixed_dirs) {
+      if (moves && std::string(profile) == "bent_phong") {  // it bends its directions itself
         EXPECT_NE(err.find("specular.edge_fixup"), std::string::npos) << profile << " " << fixup;
       } else {
         EXPECT_EQ(err, "") << profile << " " << fixup;
@@ -138,8 +142,8 @@ TEST(PhongSpec, KeyHoldsEveryNewField) {
 }
 
 // The manifest's specular.lod: written from the fit, read back from its constants, it maps
-// each level's exponent to that level (within the fit's own residual) for a Phong chain, the
-// box chain's N_m^2 for box, and roughness for GGX.
+// each level's exponent to that level (within the fit's own residual) for a Phong or box chain,
+// and roughness for GGX.
 TEST(PhongLod, ManifestRoundTrip) {
   const auto levels_of = [](const std::vector<double>& p, int top) {
     std::vector<SpecularLevelResult> out;
@@ -167,8 +171,7 @@ TEST(PhongLod, ManifestRoundTrip) {
     lod.slope = c["slope"];
     lod.offset = c["offset"];
     lod.max_residual = c["max_residual_levels"];
-    const std::vector<double> held =
-        profile == Profile::kBox ? BoxChainExponents(64, 7) : chain;
+    const std::vector<double>& held = chain;  // box levels hold their exponents too
     for (int m = 0; m < 7; ++m) {
       // The fit regresses the L2-optimal level a*(p); at a node p_m the optimum is m itself, so
       // the stored mapping must land within its recorded residual (plus rounding) of m.
@@ -215,49 +218,272 @@ CubeMap TestCube(int n) {
   return c;
 }
 
-double RelRms(const CubeMap& out, const SourceTexels& src, double p) {
-  const auto dirs = CubeDirections(out.size);
-  double e2 = 0, r2 = 0;
-  for (std::size_t t = 0; t < dirs.size(); ++t) {
-    const auto ref = ReferenceFilterAt(src, ReferenceLobe{ReferenceKernel::kPhong, p, 0.0}, dirs[t]);
-    for (int c = 0; c < 3; ++c) {
-      const double d = out.texels[t * 3 + c] - ref[c];
-      e2 += d * d;
-      r2 += ref[c] * ref[c];
+// The per-axis angular variance of a level on face `face` about direction `centre` (angles
+// atan of the face coordinates: the tangent-plane angles at the face centre).
+double LevelVariance(const CubeMap& level, int face, const glm::dvec3& centre) {
+  const FaceCoords c = VectorToFaceCoords(centre);
+  const double cx = std::atan(c.sc), cy = std::atan(c.tc);
+  double w = 0, m2 = 0;
+  for (int j = 0; j < level.size; ++j)
+    for (int i = 0; i < level.size; ++i) {
+      const FaceCoords fc = VectorToFaceCoords(TexelDirection(face, i, j, level.size));
+      const double v = level.Texel(face, i, j)[0];
+      const double x = std::atan(fc.sc) - cx, y = std::atan(fc.tc) - cy;
+      w += v;
+      m2 += v * (x * x + y * y);
     }
+  return 0.5 * m2 / w;
+}
+
+// A box or gaussian level holds the exponent it is asked for: the variance of the lobe it
+// applies is the Phong lobe's 1 / p (plus the source texel's own box), whatever the level's size.
+// Lights one at a time at every other texel of a source of face 2N across one texel of the
+// coarsest mip the box level reads (the box's variance D^2 / 12 is the mean squared distance of a
+// light from the centre of the texel it falls in), near the centre of face +z, each level's
+// variance taken about the light and averaged. Both profiles blur in the face's texel grid, the
+// tangent plane x = tan(angle), so a lobe of variance 1 / p in x has an angular variance smaller
+// by E[atan(x)^2] / E[x^2] = 1 - 2 sigma^2 + O(sigma^4) = 1 - 2 / p: that factor is the methods'
+// own (expected), and the tolerance, 10 %, is the texel-centre sampling of the level (spacing
+// h = 2 / N with sigma >= 0.63 h here: a discrete second moment within h^2 / 12 of the continuous
+// one, 5 % of sigma^2) plus the O(sigma^4) remainder (3 sigma^4 / p at most, under 5 % for p >= 16).
+TEST(PhongProfiles, BoxAndGaussianLevelsHoldTheirExponent) {
+  Executor executor(2);
+  for (int size : {16, 32}) {
+    for (double p : {16.0, 40.0, 100.0, 256.0}) {
+      if (1.0 / p < 4.0 / (size * size)) continue;  // sigma below a texel of the level
+      int coarse = size;  // the coarsest mip BoxProfileLevel blends for p
+      while (coarse > 1 && 1.0 / (static_cast<double>(coarse) * coarse) < 1.0 / p) coarse /= 2;
+      const int n = 2 * size, span = n / coarse;
+      for (Profile profile : {Profile::kBox, Profile::kGaussian}) {
+        double sum = 0;
+        int count = 0;
+        for (int dj = 0; dj < span; dj += 2)
+          for (int di = 0; di < span; di += 2) {
+            CubeMap light(n);
+            for (int c = 0; c < 3; ++c) light.Texel(4, n / 2 + di, n / 2 + dj)[c] = 1.0f;
+            const CubeMap out = profile == Profile::kBox
+                                    ? BoxProfileLevel(light, p, size)
+                                    : GaussianProfileLevel(light, p, size, executor);
+            sum += LevelVariance(out, 4, TexelDirection(4, n / 2 + di, n / 2 + dj, n));
+            ++count;
+          }
+        const double var = sum / count;
+        const double want = (1.0 / p + 1.0 / (3.0 * n * n)) * (1.0 - 2.0 / p);
+        std::printf("%-8s size %2d p %5g: variance %.4e, expected %.4e (%d lights)\n",
+                    std::string(ProfileName(profile)).c_str(), size, p, var, want, count);
+        EXPECT_NEAR(var / want, 1.0, 0.10) << ProfileName(profile) << " size " << size << " p " << p;
+      }
+    }
+  }
+}
+
+double RelRmsToRef(const CubeMap& out, const CubeMap& ref) {
+  double e2 = 0, r2 = 0;
+  for (std::size_t k = 0; k < out.texels.size(); ++k) {
+    const double d = out.texels[k] - ref.texels[k];
+    e2 += d * d;
+    r2 += static_cast<double>(ref.texels[k]) * ref.texels[k];
   }
   return std::sqrt(e2 / r2);
 }
 
-// Box and gaussian are the talk's cheap profiles: their error against the reference is what it
-// is (docs/phong.md); the bound here is the documented one (0.5 relative RMS: the box chain's
-// variance-matched level is a texel-wide box, i.e. on this content an error of the order of the
-// content's own variation over a texel, ~0.2 x texel contrast), and gaussian must beat box at the
-// same size where its blur is resolved (sigma >= 1 texel).
-TEST(PhongProfiles, BoxAndGaussianAgainstReference) {
-  const int n = 32;
-  const CubeMap cube = TestCube(n);
-  const SourceTexels src = MakeSourceTexels(cube);
+// Box and gaussian against the float64 reference, on smooth content and on the bundled probes
+// (face 32), at the default box sizes and at the resolution-matched chain's sizes: every level
+// is within its derived bound (PointLightBound, the worst point light, which is what a bake
+// records).
+TEST(PhongProfiles, BoxAndGaussianWithinTheirDerivedBound) {
   Executor executor(2);
-  for (double p : {16.0, 64.0, 256.0}) {
-    const int box_size = BoxLevelSizeForExponent(p, n);
-    const CubeMap box = ReduceTo(cube, box_size);
-    const double eb = RelRms(box, src, p);
-    const int size = LevelSizeForExponent(p, n) / 2;
-    const CubeMap g = GaussianProfileLevel(cube, p, size, executor);
-    const double eg = RelRms(g, src, p);
-    const CubeMap box_same = ReduceTo(cube, size);
-    const double ebs = RelRms(box_same, src, p);
-    std::printf("p %4g: box size %2d rel RMS %.3e; gaussian size %2d %.3e (box at that size %.3e)\n",
-                p, box_size, eb, size, eg, ebs);
-    EXPECT_LT(eb, kBoxProfileBound);
-    EXPECT_LT(eg, kGaussianProfileBound);
-    EXPECT_LT(eg, ebs) << "p " << p;
+  std::vector<std::pair<std::string, CubeMap>> inputs;
+  inputs.emplace_back("smooth", TestCube(32));
+  for (const char* name : {"studio.exr", "sunset.exr"}) {
+    InputOptions io;
+    io.face_size = 32;
+    const std::string path = std::string(PROBEBAKE_TEST_DATA) + "/" + name;
+    inputs.emplace_back(name, LoadProbe(ReadFileBytes(path, {}), io, {}, path).cube);
+  }
+  NullJobControl control;
+  for (const auto& [name, cube] : inputs) {
+    const SourceTexels src = MakeSourceTexels(cube);
+    for (double p : {1.0, 4.0, 16.0, 64.0, 256.0}) {
+      const ReferenceLobe lobe{ReferenceKernel::kPhong, p, 0.0};
+      const int chain_size = std::clamp(static_cast<int>(std::lround(4.0 * std::sqrt(p))), 1, 32);
+      for (int size : {BoxLevelSizeForExponent(p, 32), chain_size}) {
+        const CubeMap ref = ReferenceFilterCube(src, lobe, size, executor, control, "t", 1, 1);
+        for (Profile profile : {Profile::kBox, Profile::kGaussian}) {
+          const CubeMap out = profile == Profile::kBox
+                                  ? BoxProfileLevel(cube, p, size)
+                                  : GaussianProfileLevel(cube, p, size, executor);
+          const double e = RelRmsToRef(out, ref);
+          const double bound = PointLightBound(profile, p, size, cube.size, EdgeFixup::kNone, executor);
+          std::printf("%-10s %-8s p %5g size %2d: rel RMS %.3e, derived bound %.3e\n",
+                      name.c_str(), std::string(ProfileName(profile)).c_str(), p, size, e, bound);
+          EXPECT_LE(e, bound) << name << " " << ProfileName(profile) << " p " << p << " size "
+                              << size;
+        }
+      }
+    }
   }
   // Constant input stays exact in both.
   CubeMap k(16);
   for (float& v : k.texels) v = 0.25f;
   for (float v : GaussianProfileLevel(k, 10.0, 8, executor).texels) ASSERT_FLOAT_EQ(v, 0.25f);
+  for (float v : BoxProfileLevel(k, 10.0, 8).texels) ASSERT_FLOAT_EQ(v, 0.25f);
+}
+
+// Relative RMS of `out` against the reference at `count` sampled texels (all when count >= texels).
+double SampledRelRms(const CubeMap& out, const SourceTexels& src, double p, int count) {
+  const std::vector<glm::dvec3> dirs = CubeDirections(out.size);
+  const std::vector<std::size_t> texels = ErrorSampleTexels(out.size, count);
+  std::vector<std::array<double, 3>> ref;
+  for (std::size_t t : texels)
+    ref.push_back(ReferenceFilterAt(src, ReferenceLobe{ReferenceKernel::kPhong, p, 0.0}, dirs[t]));
+  ErrorEstimate e;
+  ScoreSampledTexels(out, texels, ref, e);
+  return *e.value;
+}
+
+// The hard cases for box and gaussian: a 0.5-degree sun of 1e6 on the cube corner (1, 1, 1) over a
+// sky of 1, one hot texel of 1e3 on an edge over black, and shininess 1e4 (p = 2499, fitted) on a
+// 64 source. Outputs are finite and non-negative and within each level's derived bound.
+TEST(PhongProfiles, BoxAndGaussianHardCases) {
+  Executor executor(2);
+  const auto corner_sun = [](int n) {
+    CubeMap cube(n);
+    const glm::dvec3 sun = glm::normalize(glm::dvec3(1, 1, 1));
+    const double cos_r = std::cos(0.25 * std::numbers::pi / 180.0);
+    constexpr int kSub = 32;
+    for (int f = 0; f < 6; ++f)
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          int inside = 0;
+          if (glm::dot(TexelDirection(f, i, j, n), sun) > 0.99) {
+            for (int sj = 0; sj < kSub; ++sj)
+              for (int si = 0; si < kSub; ++si) {
+                const glm::dvec3 d =
+                    glm::normalize(FaceCoordsToVector(f, 2.0 * (i + (si + 0.5) / kSub) / n - 1.0,
+                                                      2.0 * (j + (sj + 0.5) / kSub) / n - 1.0));
+                inside += glm::dot(d, sun) >= cos_r;
+              }
+          }
+          for (int c = 0; c < 3; ++c)
+            cube.Texel(f, i, j)[c] = static_cast<float>(1.0 + 1e6 * inside / (kSub * kSub));
+        }
+    return cube;
+  };
+  CubeMap hot(32);
+  for (int c = 0; c < 3; ++c) hot.Texel(0, 16, 0)[c] = 1e3f;
+  struct Case {
+    const char* name;
+    CubeMap cube;
+    std::vector<double> p;
+  };
+  const Case cases[] = {{"corner sun", corner_sun(32), {4.0, 64.0, 1000.0}},
+                        {"hot texel", hot, {10.0, 100.0, 800.0}},
+                        {"s 1e4", corner_sun(64), {BlinnToPhongExponent(1e4)}}};
+  for (const Case& c : cases) {
+    const SourceTexels src = MakeSourceTexels(c.cube);
+    for (double p : c.p) {
+      const int size = BoxLevelSizeForExponent(p, c.cube.size);
+      for (Profile profile : {Profile::kBox, Profile::kGaussian}) {
+        const CubeMap out = profile == Profile::kBox
+                                ? BoxProfileLevel(c.cube, p, size)
+                                : GaussianProfileLevel(c.cube, p, size, executor);
+        for (float v : out.texels) ASSERT_TRUE(std::isfinite(v) && v >= 0.0f) << c.name;
+        const double e = SampledRelRms(out, src, p, 512);
+        const double bound = PointLightBound(profile, p, size, c.cube.size, EdgeFixup::kNone, executor);
+        std::printf("%-10s %-8s p %7.1f size %2d: rel RMS %.3e, derived bound %.3e\n", c.name,
+                    std::string(ProfileName(profile)).c_str(), p, size, e, bound);
+        EXPECT_LE(e, bound) << c.name << " " << ProfileName(profile) << " p " << p;
+      }
+    }
+  }
+}
+
+// Through the level dispatch (FilterSpecularLevel, no device: measured against the reference): a
+// box or gaussian level records the derived bound of that level, at the directions it was
+// filtered for, and is measured within it, with and without warp.
+TEST(PhongProfiles, BoxAndGaussianLevelsRecordTheirDerivedBound) {
+  Executor executor(2);
+  NullJobControl control;
+  const CubeMap cube = TestCube(32);
+  for (Profile profile : {Profile::kBox, Profile::kGaussian}) {
+    for (EdgeFixup fixup : {EdgeFixup::kNone, EdgeFixup::kWarp}) {
+      SpecularJob spec;
+      spec.lobe = Lobe::kPhong;
+      spec.profile = profile;
+      spec.edge_fixup = fixup;
+      SpecularLevelJob level;
+      level.size = 8;
+      level.kernel.type = LevelKernel::Type::kPhong;
+      level.kernel.exponent = 20.0;
+      const LevelFilterContext ctx{cube, nullptr, nullptr, executor, control, 1, 1, 0};
+      const LevelFilterResult r = FilterSpecularLevel(spec, level, ctx);
+      ASSERT_TRUE(r.error_estimate && r.error_estimate->value) << ProfileName(profile);
+      EXPECT_EQ(r.error_estimate->bound,
+                PointLightBound(profile, 20.0, 8, 32, fixup, executor));
+      EXPECT_NE(r.error_estimate->bound_source.find("PointLightBound"), std::string::npos);
+      EXPECT_LE(*r.error_estimate->value, r.error_estimate->bound)
+          << ProfileName(profile) << " " << EdgeFixupName(fixup);
+    }
+  }
+}
+
+// Under warp a mirror, box or gaussian level holds its values at the moved directions, so a
+// runtime that reads it with the inverse warp sees the truth near the edges better than the same
+// level read per face without it: the ground-truth edge error (seams.h) falls, on smooth content
+// (the fix-ups act on seams, not on texel noise). The truth is the function itself for the
+// mirror and its float64 Phong filter for the others.
+TEST(PhongProfiles, WarpHelpsMirrorBoxAndGaussianLevels) {
+  Executor executor(2);
+  NullJobControl control;
+  const auto f = [](const glm::dvec3& d) {
+    return std::array<double, 3>{std::exp(2.0 * d.x), 1.0 + d.y * d.z, 2.0 + std::sin(3.0 * d.z)};
+  };
+  CubeMap cube(32);
+  for (int face = 0; face < 6; ++face)
+    for (int j = 0; j < 32; ++j)
+      for (int i = 0; i < 32; ++i) {
+        const auto v = f(TexelDirection(face, i, j, 32));
+        for (int c = 0; c < 3; ++c) cube.Texel(face, i, j)[c] = static_cast<float>(v[c]);
+      }
+  const SourceTexels src = MakeSourceTexels(cube);
+  const double p = 20.0;
+  const ReferenceLobe lobe{ReferenceKernel::kPhong, p, 0.0};
+  for (Profile profile : {Profile::kPhong, Profile::kBox, Profile::kGaussian}) {
+    const bool mirror = profile == Profile::kPhong;  // a mirror level of the phong profile
+    const ReferenceFunction truth = [&](const glm::dvec3& d) {
+      return mirror ? f(glm::normalize(d)) : ReferenceFilterAt(src, lobe, glm::normalize(d));
+    };
+    GroundTruthSeamError err[2];
+    const EdgeFixup fixups[2] = {EdgeFixup::kNone, EdgeFixup::kWarp};
+    for (int k = 0; k < 2; ++k) {
+      SpecularJob spec;
+      spec.lobe = Lobe::kPhong;
+      spec.profile = profile;
+      spec.edge_fixup = fixups[k];
+      SpecularLevelJob level;
+      level.size = mirror ? 16 : 8;
+      level.kernel.type = mirror ? LevelKernel::Type::kMirror : LevelKernel::Type::kPhong;
+      level.kernel.exponent = p;
+      const LevelFilterContext ctx{cube, nullptr, nullptr, executor, control, 1, 1, 0};
+      const CubeMap out = FilterSpecularLevel(spec, level, ctx).cube;
+      if (mirror && fixups[k] == EdgeFixup::kWarp) {
+        const CubeMap reduced = ReduceTo(cube, 16);
+        const auto dirs = FixupFilterDirections(EdgeFixup::kWarp, 16);
+        for (std::size_t t : {std::size_t{0}, std::size_t{17}, dirs.size() - 1}) {
+          const auto v = SampleCubeSeamless(reduced, dirs[t]);
+          for (int c = 0; c < 3; ++c)
+            EXPECT_FLOAT_EQ(out.texels[t * 3 + c], static_cast<float>(v[c]));
+        }
+      }
+      err[k] = MeasureSeamsAgainstReference(out, fixups[k], truth, {}, &executor);
+      std::printf("%-8s %-5s: ground-truth edge max %.3e, inner max %.3e\n",
+                  mirror ? "mirror" : std::string(ProfileName(profile)).c_str(),
+                  std::string(EdgeFixupName(fixups[k])).c_str(), err[k].near_max,
+                  err[k].interior_max);
+    }
+    EXPECT_LT(err[1].near_max, err[0].near_max) << ProfileName(profile);
+  }
 }
 
 // The seam metric falls none -> blend on the reference profile (blend sets the C0 jump of
