@@ -75,6 +75,7 @@ int PhongBench(const std::vector<std::string>& probes, const std::vector<int>& f
   NullJobControl control;
   for (const std::string& path : probes) {
     for (int face : faces) {
+      std::string per_level;  // the per-level seam rows, printed after the main table
       InputOptions io;
       io.face_size = face;
       const Probe probe = LoadProbe(ReadFileBytes(path, {}), io, {}, path);
@@ -148,6 +149,20 @@ int PhongBench(const std::vector<std::string>& probes, const std::vector<int>& f
                                       combo.fixup == EdgeFixup::kBlend2 ||
                                       (combo.fixup != EdgeFixup::kNone && (face >> m) == 1);
           if (bounds[m] > 0.0 && !values_changed) ratio = std::max(ratio, e / bounds[m]);
+          if ((face >> m) >= 2) {
+            const SeamMetrics lm = MeasureSeams(out[m]);
+            char cell[64];
+            std::snprintf(cell, sizeof cell, " %4d: %8.2e %8.2e %8.2e %8.2e |", face >> m, lm.s0,
+                          lm.s0_rms, lm.s1, lm.s1_rms);
+            if (m == 0) {
+              char head[32];
+              std::snprintf(head, sizeof head, "%-11s %-7s |",
+                            std::string(ProfileName(combo.profile)).c_str(),
+                            std::string(EdgeFixupName(combo.fixup)).c_str());
+              per_level += head;
+            }
+            per_level += cell;
+          }
           if (m == 1) {
             e1 = e;
             sm = MeasureSeams(out[m]);
@@ -166,8 +181,11 @@ int PhongBench(const std::vector<std::string>& probes, const std::vector<int>& f
             std::string(EdgeFixupName(combo.fixup)).c_str(), ms, mean, worst, e1x1, ratio, 27, "",
             e1,
             sm.s0, sm.s0_rms, sm.s1, sm.s1_rms, gt.near_max, gt.interior_max);
+        per_level += "\n";
         std::fflush(stdout);
       }
+      std::printf("\nper-level seams (face: S0_max S0_rms S1_max S1_rms), %s, source %d\n%s",
+                  path.c_str(), face, per_level.c_str());
     }
   }
   return 0;

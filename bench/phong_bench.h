@@ -15,7 +15,9 @@
 //   - on level 1 (face S/2): its error, the seam metrics of ibl-math.md 7.4 (seams.h
 //     MeasureSeams), S0 and S1 max and RMS, and the ground-truth seam error (seams.h
 //     MeasureSeamsAgainstReference): max relative error of per-face bilinear lookups within 2
-//     texels of an edge and inside.
+//     texels of an edge and inside;
+//   - after each table, the seam metrics of every level of size >= 2 (ibl-math.md 7.4 asks for
+//     them per level): face, S0 max and RMS, S1 max and RMS.
 // The table of docs/phong.md is this output for tests/data/*.exr:
 //   probebake_bench --skip-startup --phong tests/data/studio.exr tests/data/sunset.exr
 #pragma once
