@@ -153,10 +153,8 @@ TEST(OpenClPhong, ConstantInputIsExact) {
   }
 }
 
-// A 0.5-degree sun of 1e6 centred on the cube corner (1, 1, 1) over a sky of 1.
-TEST(OpenClPhong, HalfDegreeSunOnCubeCorner) {
-  NullJobControl control;
-  const int n = 64;
+// A 0.5-degree sun of 1e6 centred on the cube corner (1, 1, 1) over a sky of 1, face n.
+CubeMap CornerSun(int n) {
   CubeMap cube(n);
   const glm::dvec3 sun = glm::normalize(glm::dvec3(1, 1, 1));
   const double cos_r = std::cos(0.25 * std::numbers::pi / 180.0);
@@ -177,6 +175,13 @@ TEST(OpenClPhong, HalfDegreeSunOnCubeCorner) {
         for (int c = 0; c < 3; ++c)
           cube.Texel(f, i, j)[c] = static_cast<float>(1.0 + 1e6 * inside / (kSub * kSub));
       }
+  return cube;
+}
+
+TEST(OpenClPhong, HalfDegreeSunOnCubeCorner) {
+  NullJobControl control;
+  const CubeMap cube = CornerSun(64);
+  const glm::dvec3 sun = glm::normalize(glm::dvec3(1, 1, 1));
   const SourceTexels src = MakeSourceTexels(cube);
   opencl::DeviceSource device(TestRuntime(), cube, TestExecutor(), 0);
   for (double p : {4.0, 64.0, 1000.0}) {
@@ -291,6 +296,42 @@ TEST(OpenClPhong, BakeWritesTheManifest) {
   ASSERT_TRUE(m["specular"].contains("lod"));
   EXPECT_EQ(m["specular"]["lod"]["constants"]["top_size"], 32);
   EXPECT_EQ(m["specular"]["lod"]["constants"]["level_count"], 4);
+}
+
+// bent_phong (the talk's bent directions) and phong with the bent / warp fix-ups gather at moved
+// output directions; on the hard cases (the corner sun, a hot edge texel, both probes) the error
+// at those directions stays within the profile's bound: the same gather, so the same budget
+// (file comment), wherever the directions point.
+TEST(OpenClPhong, MovedDirectionsWithinProfileBound) {
+  NullJobControl control;
+  CubeMap hot(32);
+  for (int c = 0; c < 3; ++c) hot.Texel(kPosX, 16, 0)[c] = 1e3f;
+  std::vector<std::pair<std::string, CubeMap>> inputs = Probes(32);
+  inputs.emplace_back("corner sun", CornerSun(32));
+  inputs.emplace_back("hot texel", hot);
+  for (const auto& [name, cube] : inputs) {
+    const SourceTexels src = MakeSourceTexels(cube);
+    opencl::DeviceSource device(TestRuntime(), cube, TestExecutor(), 0);
+    for (Profile profile : {Profile::kBentPhong, Profile::kPhong}) {
+      for (double p : {4.0, 64.0, 800.0}) {
+        SpecularJob spec;
+        spec.lobe = Lobe::kPhong;
+        spec.profile = profile;
+        spec.edge_fixup = profile == Profile::kPhong ? EdgeFixup::kWarp : EdgeFixup::kNone;
+        const int size = LevelSizeForExponent(p, 32);
+        const std::vector<glm::dvec3> dirs = SpecularFilterDirections(spec, size);
+        ASSERT_EQ(dirs.size(), std::size_t{6} * size * size);
+        const CubeMap out = opencl::PhongGather(device, p, size, dirs, {}, control);
+        ASSERT_TRUE(AllFinite(out));
+        const Error e = Compare(out, src, Phong(p), Texels(size, 256), dirs);
+        std::printf("%-10s %-4s %-10s p %5g size %2d: relative RMS %.2e\n",
+                    std::string(ProfileName(profile)).c_str(),
+                    std::string(EdgeFixupName(spec.edge_fixup)).c_str(), name.c_str(), p, size,
+                    e.rel_rms);
+        EXPECT_LT(e.rel_rms, kPhongProfileBound) << ProfileName(profile) << " " << name << " p " << p;
+      }
+    }
+  }
 }
 
 // GGX with the direction fix-ups runs the hierarchical gather at the moved directions; its error
