@@ -59,6 +59,8 @@ CubeMap ReferenceAt(const SourceTexels& src, const SpecularJob& spec, double p, 
   return out;
 }
 
+constexpr int kRepeats = 3;
+
 }  // namespace
 
 int PhongBench(const std::vector<std::string>& probes, const std::vector<int>& faces,
@@ -121,19 +123,28 @@ int PhongBench(const std::vector<std::string>& probes, const std::vector<int>& f
           for (int m = 0; m < levels; ++m)
             (void)PointLightBound(combo.profile, p[m], face >> m, face, combo.fixup, ex);
         }
-        const auto t0 = Clock::now();
-        for (int m = 0; m < levels; ++m) {
-          SpecularLevelJob level;
-          level.size = face >> m;
-          level.kernel.type = LevelKernel::Type::kPhong;
-          level.kernel.exponent = p[m];
-          const LevelFilterContext ctx{cube, &src, &device, ex, control, m + 1, levels,
-                                       static_cast<std::size_t>(m)};
-          LevelFilterResult r = FilterSpecularLevel(spec, level, ctx);
-          out.push_back(std::move(r.cube));
-          bounds.push_back(r.error_estimate ? r.error_estimate->bound : 0.0);
+        // The fastest of kRepeats runs (one for the float64 reference): a short chain's time is
+        // otherwise at the mercy of the scheduler.
+        const int repeats = combo.profile == Profile::kReference ? 1 : kRepeats;
+        double ms = 0.0;
+        for (int run = 0; run < repeats; ++run) {
+          out.clear();
+          bounds.clear();
+          const auto t0 = Clock::now();
+          for (int m = 0; m < levels; ++m) {
+            SpecularLevelJob level;
+            level.size = face >> m;
+            level.kernel.type = LevelKernel::Type::kPhong;
+            level.kernel.exponent = p[m];
+            const LevelFilterContext ctx{cube, &src, &device, ex, control, m + 1, levels,
+                                         static_cast<std::size_t>(m)};
+            LevelFilterResult r = FilterSpecularLevel(spec, level, ctx);
+            out.push_back(std::move(r.cube));
+            bounds.push_back(r.error_estimate ? r.error_estimate->bound : 0.0);
+          }
+          const double t = MsSince(t0);
+          ms = run == 0 ? t : std::min(ms, t);
         }
-        const double ms = MsSince(t0);
         double worst = 0, mean = 0, e1x1 = 0, e1 = 0, ratio = 0;
         SeamMetrics sm;
         GroundTruthSeamError gt;

@@ -4,9 +4,9 @@
 // 64x64x6 chains, S16-S28), the resolution-matched Phong chain of M = log2 S + 1 levels
 // (p_m = (N_m / 4)^2, lod.h PhongChainExponents, N_m = S >> m, every level filtered from the
 // S source) is baked by every profile and fix-up; per combination the bench prints
-//   - the wall time of the whole chain (filtering and each level's error estimate, warm kernels,
-//     the device's source built once per S, box / gaussian's memoised PointLightBound warmed;
-//     the float64 reference for comparison);
+//   - the wall time of the whole chain, fastest of 3 runs (filtering and each level's error
+//     estimate, warm kernels, the device's source built once per S, box / gaussian's memoised
+//     PointLightBound warmed; the float64 reference, run once, for comparison);
 //   - the relative RMS against the float64 reference at the directions each level was filtered
 //     for: worst level of size >= 2, mean over levels, the 1x1 level, and the largest ratio of a
 //     level's error to the bound its bake recorded (error_estimate.bound: the profile's

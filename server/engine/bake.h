@@ -26,7 +26,7 @@ class Runtime;
 }
 struct SceneBakeExtras;  // engine/plan_bake.h
 
-inline constexpr const char* kEngineVersion = "0.2.0";
+inline constexpr const char* kEngineVersion = "0.3.0";
 
 // What besides the job decides the output bytes (all of it goes into the cache key).
 struct EngineIdentity {

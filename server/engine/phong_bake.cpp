@@ -24,10 +24,15 @@ constexpr int kErrorSamples = 32;
 // Documented bounds of the GGX and brute-force paths (bake.cpp; the same tests establish them).
 constexpr double kHierarchicalGgxBound = 5e-3;
 constexpr double kBruteForceBound = 1e-4;
-// Where PointLightBound puts its lights on face 0, in face fractions (u, v): a grid over the
-// face's fundamental triangle 0 < u <= v <= 1/2 (the profiles share the face's eight symmetries),
-// from the edge (0.003) and the corner to the centre, where every coarser mip has a texel corner.
-constexpr std::array<double, 5> kSpotGrid = {0.003, 0.125, 0.25, 0.375, 0.5};
+// Where PointLightBound puts its lights on face 0, per axis, in the texels of the light's grid
+// of face t: {texel index as a fraction of t, position inside the texel}. They lie in the lower
+// half of the face (the profiles share the face's eight symmetries, so the other halves mirror
+// them) and inside texels, never on a boundary: the edge texel at its outer rim and its centre,
+// then texels out to the centre at their far rim, centre and near rim.
+constexpr std::array<std::array<double, 2>, 6> kSpotAxis = {
+    {{0.0, 0.02}, {0.0, 0.5}, {0.125, 0.98}, {0.25, 0.5}, {0.375, 0.02}, {0.5, -0.02}}};
+// Memoised bounds kept at most (a daemon sees a few level specs; the memo is dropped beyond).
+constexpr std::size_t kPointLightMemoMax = 4096;
 
 void CheckDivides(const CubeMap& source, int size, std::size_t index, const char* what) {
   if (size > source.size || source.size % size != 0) {
@@ -115,12 +120,14 @@ CubeMap GaussianProfileLevel(const CubeMap& source, double p, int size, Executor
   const int w = source.size % (2 * size) == 0 ? 2 * size : size;
   const CubeMap base = ReduceTo(source, w);
   // The lobe's variance 1 / p (rad^2 per axis at the face centre), less what the final step adds
-  // (the box of the reduction to the level's texels, 1 / (3 N^2); or, at moved directions, the
-  // tent of the bilinear read of the W face, (2 / W)^2 / 6), over a texel of 2 / W rad.
-  const double last = directions.empty() ? 1.0 / (3.0 * size * size) : 4.0 / (6.0 * w * w);
-  const double var = std::max(0.0, (p > 0.0 ? 1.0 / p : 1e18) - last);
+  // at a texel centre: the box of the reduction to the level's texels, 1 / (3 N^2) (at W = 2N the
+  // same as a bilinear read of the W face there: its boxes plus the taps' spread at phase 1/2).
+  // A read at moved directions (bent / warp) adds between 1 / (12 N^2) and that.
+  const double last = 1.0 / (3.0 * size * size);
+  const double var = p > 0.0 ? std::max(0.0, 1.0 / p - last) : 1e18;
   const double sigma = std::sqrt(var) * w / 2.0;
-  const int radius = std::clamp(static_cast<int>(std::ceil(3.0 * sigma)), 0, w - 1);
+  // Taps to 4 sigma (the truncated kernel keeps 99.9 % of its variance; 3 sigma would keep 97 %).
+  const int radius = static_cast<int>(std::clamp(std::ceil(4.0 * sigma), 0.0, w - 1.0));
   std::vector<double> taps(static_cast<std::size_t>(radius) + 1);
   for (int k = 0; k <= radius; ++k)
     taps[k] = sigma > 0.0 ? std::exp(-0.5 * k * k / (sigma * sigma)) : (k == 0 ? 1.0 : 0.0);
@@ -176,30 +183,43 @@ CubeMap GaussianProfileLevel(const CubeMap& source, double p, int size, Executor
 CubeMap BoxProfileLevel(const CubeMap& source, double p, int size,
                         const std::vector<glm::dvec3>& directions) {
   // The box mips that can be read at this size: the level's own reduction, then halvings of it.
-  std::vector<int> mips = {size};
-  while (mips.back() % 2 == 0) mips.push_back(mips.back() / 2);
-  // Per-axis variance at the face centre of each mip as read here (box 1 / (3 m^2); read by a
-  // bilinear upsample, or at moved directions, plus its tent (2 / m)^2 / 6: 1 / m^2 in all).
-  const auto direct = [&](int m) { return m == size && directions.empty(); };
-  const auto variance = [&](int m) {
-    return direct(m) ? 1.0 / (3.0 * m * m) : 1.0 / (static_cast<double>(m) * m);
-  };
-  const auto read = [&](int m) {
-    CubeMap mip = ReduceTo(source, m);
-    if (direct(m)) return mip;
-    return SampleCubeAt(mip, size, directions.empty() ? CubeDirections(size) : directions);
+  std::vector<CubeMap> mips;
+  mips.push_back(ReduceTo(source, size));
+  while (mips.back().size % 2 == 0) mips.push_back(ReduceTo(mips.back(), mips.back().size / 2));
+  const std::vector<glm::dvec3> dirs = directions.empty() ? CubeDirections(size) : directions;
+  // The per-axis variance (face units, = rad^2 at the face centre) of the kernel a texel gets from
+  // mip m read bilinearly at its direction is the texels' boxes, (2 / m)^2 / 12, plus the two
+  // taps' spread at the read's phase f per axis, f (1 - f) (2 / m)^2; averaged over the level's
+  // texels (one blend weight for the whole level: per-texel weights would follow the phase and
+  // ripple with the period of the coarser mip). Non-decreasing in the mip: the box alone
+  // quadruples per halving, the spread is at most (2 / m)^2 / 4.
+  std::vector<double> variance;
+  for (const CubeMap& mip : mips) {
+    const double m = mip.size;
+    double spread = 0.0;
+    for (const glm::dvec3& d : dirs) {
+      const FaceCoords fc = VectorToFaceCoords(d);
+      for (const double c : {fc.sc, fc.tc}) {
+        const double x = (c + 1.0) * 0.5 * m - 0.5;
+        const double f = x - std::floor(x);
+        spread += 0.5 * f * (1.0 - f);
+      }
+    }
+    variance.push_back(4.0 / (m * m) * (1.0 / 12.0 + spread / static_cast<double>(dirs.size())));
+  }
+  const auto read = [&](std::size_t k) {
+    if (k == 0 && directions.empty()) return mips[0];  // its texels at their own centres
+    return SampleCubeAt(mips[k], size, dirs);
   };
   const double target = p > 0.0 ? 1.0 / p : std::numeric_limits<double>::infinity();
-  if (target <= variance(mips.front())) return read(mips.front());
-  if (target >= variance(mips.back())) return read(mips.back());
   std::size_t k = 0;
-  while (variance(mips[k + 1]) < target) ++k;
-  // The trilinear blend of the two mips whose variances bracket 1 / p: a mixture of two
-  // centred kernels has the weighted sum of their variances.
-  const double vf = variance(mips[k]), vc = variance(mips[k + 1]);
-  const double wc = (target - vf) / (vc - vf);
-  CubeMap out = read(mips[k]);
-  const CubeMap coarse = read(mips[k + 1]);
+  while (k + 1 < mips.size() && variance[k + 1] <= target) ++k;
+  CubeMap out = read(k);
+  if (k + 1 == mips.size() || target <= variance[k]) return out;
+  // Blend with the next mip so that the mixture's variance is 1 / p (a mixture of two kernels
+  // centred on the same point has the weighted sum of their variances).
+  const double wc = std::min(1.0, (target - variance[k]) / (variance[k + 1] - variance[k]));
+  const CubeMap coarse = read(k + 1);
   for (std::size_t t = 0; t < out.texels.size(); ++t) {
     out.texels[t] = static_cast<float>((1.0 - wc) * out.texels[t] + wc * coarse.texels[t]);
   }
@@ -230,15 +250,30 @@ double PointLightBound(Profile profile, double p, int size, int source_size, Edg
   const double norm = (p + 1.0) / (2.0 * std::numbers::pi);
   const std::vector<glm::dvec3> out_dirs = directions.empty() ? CubeDirections(size) : directions;
   double worst = 0.0;
-  std::vector<std::array<double, 2>> spots;
-  for (std::size_t a = 0; a < kSpotGrid.size(); ++a)
-    for (std::size_t b = a; b < kSpotGrid.size(); ++b) spots.push_back({kSpotGrid[a], kSpotGrid[b]});
-  for (const auto& [u, v] : spots) {
+  // Per axis: the texel and the light's position in face fractions (u in (0, 1/2]).
+  std::vector<std::pair<int, double>> axis;
+  for (const auto& [index, inside] : kSpotAxis) {
+    // The texel at that fraction of the face; a negative position is the near rim of the texel
+    // before it (so the centre of the face is approached from both sides).
+    int i = std::min(t - 1, static_cast<int>(index * t));
+    double at = inside;
+    if (at < 0.0) {
+      if (i == 0) continue;
+      --i;
+      at += 1.0;
+    }
+    const std::pair<int, double> spot{i, (i + at) / t};
+    if (std::find(axis.begin(), axis.end(), spot) == axis.end()) axis.push_back(spot);
+  }
+  std::vector<std::pair<std::size_t, std::size_t>> spots;  // (u, v) with u <= v
+  for (std::size_t a = 0; a < axis.size(); ++a)
+    for (std::size_t b = a; b < axis.size(); ++b) spots.emplace_back(a, b);
+  for (const auto& [a, b] : spots) {
+    const auto [i, u] = axis[a];
+    const auto [j, v] = axis[b];
     // The light at the spot; the profile sees it in the texel that holds it (its reduction of
     // any finer source puts it there).
     const glm::dvec3 l = glm::normalize(FaceCoordsToVector(0, 2.0 * u - 1.0, 2.0 * v - 1.0));
-    const int i = std::min(t - 1, static_cast<int>(u * t));
-    const int j = std::min(t - 1, static_cast<int>(v * t));
     CubeMap light(t);
     const float radiance = static_cast<float>(1.0 / TexelSolidAngle(i, j, t));
     for (int c = 0; c < 3; ++c) light.Texel(0, i, j)[c] = radiance;
@@ -247,7 +282,8 @@ double PointLightBound(Profile profile, double p, int size, int source_size, Edg
                             : GaussianProfileLevel(light, p, size, executor, directions);
     double e2 = 0.0, r2 = 0.0;
     for (std::size_t k = 0; k < out_dirs.size(); ++k) {
-      const double ref = norm * std::pow(std::max(0.0, glm::dot(out_dirs[k], l)), p);
+      const double c = glm::dot(out_dirs[k], l);
+      const double ref = c > 0.0 ? norm * std::pow(c, p) : 0.0;
       const double d = out.texels[k * 3] - ref;
       e2 += d * d;
       r2 += ref * ref;
@@ -255,6 +291,7 @@ double PointLightBound(Profile profile, double p, int size, int source_size, Edg
     if (r2 > 0.0) worst = std::max(worst, std::sqrt(e2 / r2));
   }
   const std::lock_guard lock(memo_mutex);
+  if (memo.size() >= kPointLightMemoMax) memo.clear();
   memo.emplace(key, worst);
   return worst;
 }

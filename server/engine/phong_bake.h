@@ -8,18 +8,24 @@
 //               kBentPhongOptions, the fraction of the talk's target angle chosen by the seam
 //               metric and the error (docs/phong.md, "bent_phong").
 //   box         the box chain (S18) read at this level's exponent: the solid-angle box
-//               reductions of the source to N, N/2, N/4, ... (each read at N with a seamless
-//               bilinear upsample), blended between the two whose variance brackets the lobe's
-//               1 / p (BoxProfileLevel), i.e. what a trilinear lookup of the box chain at the LOD
-//               of p returns. The default size is BoxLevelSizeForExponent.
+//               reductions of the source to N, N/2, N/4, ..., each read at the texels'
+//               directions (seamless bilinear); the two adjacent mips whose kernel variance
+//               brackets the lobe's 1 / p are blended so that the mixture's is 1 / p
+//               (BoxProfileLevel: the variance of mip m read at phase f per axis is
+//               (2/m)^2 (1/12 + f (1 - f)) in face units, averaged over the level's texels).
+//               Outside the range the mips span (1 / p below the level's own box, or above the
+//               coarsest mip) the nearest mip alone. The default size is BoxLevelSizeForExponent.
 //   gaussian    per-face separable Gaussian blur of the source reduced to W = 2N (or N where 2N
 //               does not divide N0), as a normalised convolution with the texels' solid angles
 //               (blur(L Omega) / blur(Omega), taps beyond the face dropped: seams and all), then
-//               reduced to N. The blur's variance is the Phong lobe's 1 / p (rad^2 at the face
-//               centre) less the final reduction's box 1 / (3 N^2); taps to 3 sigma.
-//   The bound of a box or gaussian level is derived per level (PointLightBound): neither
-//   approximates the Phong kernel to a fixed error (the talk, S18: "not even an approximation");
-//   both are exact in variance, not in shape, and blur within a face only.
+//               reduced to N (or read at the moved directions). The blur's variance is the Phong
+//               lobe's 1 / p (face units, rad^2 at the face centre) less the final step's
+//               1 / (3 N^2) at a texel centre; taps to 4 sigma.
+//   Both match the lobe's variance, not its shape, in face units (the solid-angle weights
+//   narrow both a little away from the face centre), and blur within a face (gaussian) or read
+//   across edges only through the bilinear lookups (box). Neither approximates the Phong kernel
+//   to a fixed error (the talk, S18: "not even an approximation"), so each level records a
+//   bound computed for it, PointLightBound.
 // Mirror levels (the mirror rule, job.h PhongLevelIsMirror, or GGX roughness 0) are the source
 // reduced to N (read at the moved directions under bent / warp). Edge fix-ups (edge_fixup.h): bent
 // and warp filter at FixupFilterDirections (every profile but bent_phong, which bends its own:
@@ -96,14 +102,17 @@ CubeMap GaussianProfileLevel(const CubeMap& source, double p, int size, Executor
 CubeMap BoxProfileLevel(const CubeMap& source, double p, int size,
                         const std::vector<glm::dvec3>& directions = {});
 
-// The derived bound of a box or gaussian level (exponent p, face size `size`, from a source of
-// face `source_size`): the largest relative RMS error over the level's texels, among point lights
-// at 15 spots of a face (a grid over its fundamental triangle, edge and corner to centre), of the
-// profile's level of that light against the exactly filtered light (p + 1) / 2pi max(0, d.l)^p.
-// A probe is a positive sum of such lights, whose errors partly cancel: the bundled probes and
-// the hard cases measure at most 0.81 of it (tests/unit/phong_profiles_test.cpp). The lights are
-// placed at the finest resolution the profile reads (what its reduction of any finer source
-// gives), so the bound depends on the source size only through the gaussian's W.
+// The bound of a box or gaussian level (exponent p, face size `size`, from a source of face
+// `source_size`): the largest relative RMS error over the level's texels among point lights at a
+// sampled set of spots of a face (per axis: the edge texel at its rim and centre, texels out to
+// the face centre at their rims and centres, both sides of the centre; all pairs u <= v, the
+// rest by the face's symmetries), of the profile's level of that light against the exactly
+// filtered light (p + 1) / 2pi max(0, d.l)^p. It is a sampled worst case, not a proof: a probe is
+// a positive sum of such lights, whose errors partly cancel (the bundled probes and the hard
+// cases measure well under it, tests/unit/phong_profiles_test.cpp prints both), but coherent
+// errors of many lights could add. The lights are placed at the finest resolution the profile
+// reads (what its reduction of any finer source gives), so the bound depends on the source size
+// only through the gaussian's W.
 // `fixup`: the level's edge fix-up (bent / warp move the directions it is filtered for). A pure
 // function of its arguments, memoised per process (a daemon computes it once per level spec).
 double PointLightBound(Profile profile, double p, int size, int source_size, EdgeFixup fixup,

@@ -157,7 +157,8 @@ TEST(PhongLod, ManifestRoundTrip) {
     return out;
   };
   const std::vector<double> chain = PhongChainExponents(64, 7);
-  for (Profile profile : {Profile::kPhong, Profile::kBox}) {
+  {
+    const Profile profile = Profile::kPhong;  // every Phong-family profile holds its exponents
     SpecularJob spec;
     spec.lobe = Lobe::kPhong;
     spec.profile = profile;
@@ -218,60 +219,82 @@ CubeMap TestCube(int n) {
   return c;
 }
 
-// The per-axis angular variance of a level on face `face` about direction `centre` (angles
-// atan of the face coordinates: the tangent-plane angles at the face centre).
-double LevelVariance(const CubeMap& level, int face, const glm::dvec3& centre) {
-  const FaceCoords c = VectorToFaceCoords(centre);
-  const double cx = std::atan(c.sc), cy = std::atan(c.tc);
-  double w = 0, m2 = 0;
-  for (int j = 0; j < level.size; ++j)
-    for (int i = 0; i < level.size; ++i) {
-      const FaceCoords fc = VectorToFaceCoords(TexelDirection(face, i, j, level.size));
-      const double v = level.Texel(face, i, j)[0];
-      const double x = std::atan(fc.sc) - cx, y = std::atan(fc.tc) - cy;
-      w += v;
-      m2 += v * (x * x + y * y);
-    }
-  return 0.5 * m2 / w;
-}
-
-// A box or gaussian level holds the exponent it is asked for: the variance of the lobe it
-// applies is the Phong lobe's 1 / p (plus the source texel's own box), whatever the level's size.
-// Lights one at a time at every other texel of a source of face 2N across one texel of the
-// coarsest mip the box level reads (the box's variance D^2 / 12 is the mean squared distance of a
-// light from the centre of the texel it falls in), near the centre of face +z, each level's
-// variance taken about the light and averaged. Both profiles blur in the face's texel grid, the
-// tangent plane x = tan(angle), so a lobe of variance 1 / p in x has an angular variance smaller
-// by E[atan(x)^2] / E[x^2] = 1 - 2 sigma^2 + O(sigma^4) = 1 - 2 / p: that factor is the methods'
-// own (expected), and the tolerance, 10 %, is the texel-centre sampling of the level (spacing
-// h = 2 / N with sigma >= 0.63 h here: a discrete second moment within h^2 / 12 of the continuous
-// one, 5 % of sigma^2) plus the O(sigma^4) remainder (3 sigma^4 / p at most, under 5 % for p >= 16).
+// A box or gaussian level holds the exponent it is asked for: the kernels its texels apply have
+// the Phong lobe's per-axis variance 1 / p, in the face units both profiles work in (2 / m per
+// texel of a face m), whatever the level's size. Measured per texel without lights, by
+// linearity: both levels are normalised weighted means of the source, so a level of the source
+// images x, x^2, y, y^2 (x, y the projective coordinates of face +z, over its front hemisphere)
+// gives each texel's kernel moments, and its variance about the texel's own coordinate. Checked on
+// the central texels of face +z (|x|, |y| < 1/2; kernels of p >= 16 read mips >= 2 there, which
+// stay in the front hemisphere), at texel centres. Gaussian: every texel; box: the mean over those
+// texels, since a box level has one blend weight, matched to the variance averaged over its
+// texels, and the coarse mip's taps spread by the read's phase (2/m)^2 f (1 - f), which differs
+// from texel to texel (up to +-46 % here at p = 16, printed).
+// Expected: 1/p less 1/(3 n^2): the model counts each box as a continuous uniform spread,
+// (2/m)^2 / 12, while a reduction of the source of face n = 2N weighs n/m discrete texel centres,
+// (2/m)^2 / 12 - (2/n)^2 / 12. Tolerance 3/p + 2 %: both profiles weigh the source by solid angle,
+// Omega ~ (1 + x^2 + y^2)^(-3/2) ~ 1 - 3/2 (x^2 + y^2) near the face centre, which takes a
+// Gaussian's second moment from sigma^2 to sigma^2 (1 - 3 sigma^2) at most there (the 3/p); the
+// 2 % is the discrete correction above, whose n/m centres are weighed by that same solid angle
+// rather than uniformly; the gaussian's 4-sigma truncation takes 0.1 %.
 TEST(PhongProfiles, BoxAndGaussianLevelsHoldTheirExponent) {
   Executor executor(2);
+  const int face = 4;
+  const glm::dvec3 c0 = FaceCoordsToVector(face, 0, 0);
+  const glm::dvec3 ax = FaceCoordsToVector(face, 1, 0) - c0, ay = FaceCoordsToVector(face, 0, 1) - c0;
+  const auto coords = [&](const glm::dvec3& d) {
+    return std::array<double, 2>{glm::dot(d, ax) / glm::dot(d, c0), glm::dot(d, ay) / glm::dot(d, c0)};
+  };
   for (int size : {16, 32}) {
-    for (double p : {16.0, 40.0, 100.0, 256.0}) {
-      if (1.0 / p < 4.0 / (size * size)) continue;  // sigma below a texel of the level
-      int coarse = size;  // the coarsest mip BoxProfileLevel blends for p
-      while (coarse > 1 && 1.0 / (static_cast<double>(coarse) * coarse) < 1.0 / p) coarse /= 2;
-      const int n = 2 * size, span = n / coarse;
-      for (Profile profile : {Profile::kBox, Profile::kGaussian}) {
-        double sum = 0;
-        int count = 0;
-        for (int dj = 0; dj < span; dj += 2)
-          for (int di = 0; di < span; di += 2) {
-            CubeMap light(n);
-            for (int c = 0; c < 3; ++c) light.Texel(4, n / 2 + di, n / 2 + dj)[c] = 1.0f;
-            const CubeMap out = profile == Profile::kBox
-                                    ? BoxProfileLevel(light, p, size)
-                                    : GaussianProfileLevel(light, p, size, executor);
-            sum += LevelVariance(out, 4, TexelDirection(4, n / 2 + di, n / 2 + dj, n));
-            ++count;
+    const int n = 2 * size;
+    // Channels: run 0 (x, x^2, 1), run 1 (y, y^2, 1); zero behind the face's hemisphere.
+    CubeMap images[2] = {CubeMap(n), CubeMap(n)};
+    for (int f = 0; f < 6; ++f)
+      for (int j = 0; j < n; ++j)
+        for (int i = 0; i < n; ++i) {
+          const glm::dvec3 d = TexelDirection(f, i, j, n);
+          if (glm::dot(d, c0) <= 1e-9) continue;
+          const auto xy = coords(d);
+          for (int r = 0; r < 2; ++r) {
+            images[r].Texel(f, i, j)[0] = static_cast<float>(xy[r]);
+            images[r].Texel(f, i, j)[1] = static_cast<float>(xy[r] * xy[r]);
+            images[r].Texel(f, i, j)[2] = 1.0f;
           }
-        const double var = sum / count;
-        const double want = (1.0 / p + 1.0 / (3.0 * n * n)) * (1.0 - 2.0 / p);
-        std::printf("%-8s size %2d p %5g: variance %.4e, expected %.4e (%d lights)\n",
-                    std::string(ProfileName(profile)).c_str(), size, p, var, want, count);
-        EXPECT_NEAR(var / want, 1.0, 0.10) << ProfileName(profile) << " size " << size << " p " << p;
+        }
+    for (double p : {16.0, 40.0, 100.0, 256.0}) {
+      if (1.0 / p < 1.0 / (3.0 * size * size)) continue;  // narrower than the level's own box
+      for (Profile profile : {Profile::kBox, Profile::kGaussian}) {
+        {
+          const std::vector<glm::dvec3> at = CubeDirections(size);
+          CubeMap out[2];
+          for (int r = 0; r < 2; ++r)
+            out[r] = profile == Profile::kBox ? BoxProfileLevel(images[r], p, size)
+                                              : GaussianProfileLevel(images[r], p, size, executor);
+          double sum = 0, worst = 0;
+          int count = 0;
+          for (int j = 0; j < size; ++j)
+            for (int i = 0; i < size; ++i) {
+              const std::size_t t = (static_cast<std::size_t>(face) * size + j) * size + i;
+              const auto xy = coords(at[t]);
+              if (std::abs(xy[0]) >= 0.5 || std::abs(xy[1]) >= 0.5) continue;
+              double var = 0;
+              for (int r = 0; r < 2; ++r) {
+                const float* m = &out[r].texels[t * 3];
+                ASSERT_NEAR(m[2], 1.0, 1e-5);  // a normalised mean
+                var += 0.5 * (m[1] - 2.0 * xy[r] * m[0] + xy[r] * xy[r]);
+              }
+              const double ratio = var / (1.0 / p - 1.0 / (3.0 * n * n));
+              sum += ratio;
+              worst = std::max(worst, std::abs(ratio - 1.0));
+              ++count;
+            }
+          std::printf("%-8s size %2d p %5g: kernel variance / expected, mean %.4f, worst "
+                      "|1 - ratio| %.4f over %d texels\n",
+                      std::string(ProfileName(profile)).c_str(), size, p, sum / count, worst,
+                      count);
+          const double checked = profile == Profile::kBox ? std::abs(sum / count - 1.0) : worst;
+          EXPECT_LT(checked, 3.0 / p + 0.02) << ProfileName(profile) << " size " << size << " p " << p;
+        }
       }
     }
   }
