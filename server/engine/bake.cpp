@@ -185,8 +185,7 @@ BakeResult Bake(const Probe& probe, Job job, EngineContext& context, JobControl&
   result.sanitized = probe.sanitized;
   result.key = key;
 
-  const int stages = (job.irradiance ? 1 : 0) + (job.sh ? 1 : 0) +
-                     (job.specular ? static_cast<int>(job.specular->levels.size()) : 0);
+  const int stages = StageCount(job);
   int stage = 0;
   control.Check();
   auto t0 = Clock::now();

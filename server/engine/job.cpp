@@ -115,6 +115,11 @@ void RequireDevice(Profile p, bool opencl, const char* field) {
 
 }  // namespace
 
+int StageCount(const Job& job) {
+  return (job.irradiance ? 1 : 0) + (job.sh ? 1 : 0) +
+         (job.specular ? static_cast<int>(job.specular->levels.size()) : 0);
+}
+
 void Resolve(Job& job, int probe_face_size, bool opencl) {
   if (!job.input.face_size) job.input.face_size = probe_face_size;
   CheckPreviewJob(job, opencl);  // engine/preview.h

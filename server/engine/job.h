@@ -183,4 +183,9 @@ int BoxLevelSizeForExponent(double p, int max_size);
 // EngineError(kDevice) for an OpenCL profile asked for where there is no OpenCL device.
 void Resolve(Job& job, int probe_face_size, bool opencl = true);
 
+// Number of stages a bake of `job` runs: irradiance, sh, one per specular level. 0 for a scene
+// job, whose stages are those of the jobs its plan expands to: the plan needs the probe's face
+// size, and BakeScene (plan_bake.h) counts them.
+int StageCount(const Job& job);
+
 }  // namespace probebake::engine

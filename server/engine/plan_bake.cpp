@@ -34,11 +34,6 @@ class StageOffsetControl final : public JobControl {
   int total_;
 };
 
-int Stages(const Job& j) {
-  return (j.irradiance ? 1 : 0) + (j.sh ? 1 : 0) +
-         (j.specular ? static_cast<int>(j.specular->levels.size()) : 0);
-}
-
 void WriteText(const std::string& path, const std::string& text) {
   std::ofstream out(path, std::ios::binary);
   out << text;
@@ -56,7 +51,7 @@ BakeResult BakeScene(const Probe& probe, Job job, EngineContext& context, JobCon
   const double plan_ms = MsSince(t0);
   std::vector<Job> jobs = ExpandPlan(extras->plan, job);
   int total = static_cast<int>(extras->plan.luts.size());
-  for (const Job& j : jobs) total += Stages(j);
+  for (const Job& j : jobs) total += StageCount(j);
 
   BakeResult merged;
   Job merged_job;
@@ -67,7 +62,7 @@ BakeResult BakeScene(const Probe& probe, Job job, EngineContext& context, JobCon
   int offset = 0;
   for (std::size_t k = 0; k < jobs.size(); ++k) {
     StageOffsetControl sub(control, offset, total);
-    offset += Stages(jobs[k]);
+    offset += StageCount(jobs[k]);
     BakeResult r = Bake(probe, std::move(jobs[k]), context, sub);
     if (k == 0) {
       merged.probe_digest = r.probe_digest;

@@ -112,7 +112,7 @@ void BakeJobRunner::Run(Job& job, engine::EngineContext& context) {
   try {
     control.Check();
     engine::Job engine_job = job.input().job;
-    job.PostStarted(static_cast<std::uint32_t>(StageCount(engine_job)));
+    job.PostStarted(static_cast<std::uint32_t>(engine::StageCount(engine_job)));
 
     auto t0 = Clock::now();
     std::vector<std::span<const std::byte>> files;

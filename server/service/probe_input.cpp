@@ -51,9 +51,4 @@ ValidationSummary ValidateJob(engine::Job job, std::span<const std::span<const s
   return s;
 }
 
-int StageCount(const engine::Job& job) {
-  return (job.irradiance ? 1 : 0) + (job.sh ? 1 : 0) +
-         (job.specular ? static_cast<int>(job.specular->levels.size()) : 0);
-}
-
 }  // namespace probebake::service

@@ -34,7 +34,4 @@ struct ValidationSummary {
 ValidationSummary ValidateJob(engine::Job job, std::span<const std::span<const std::byte>> files,
                               const engine::LoadLimits& limits, const std::string& name);
 
-// Number of stages a bake of `job` runs: irradiance, sh, one per specular level.
-int StageCount(const engine::Job& job);
-
 }  // namespace probebake::service

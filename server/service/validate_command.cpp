@@ -49,9 +49,9 @@ int RunValidateCommand(const ValidateCommandOptions& options) {
                            {"inf", s.sanitized.inf},
                            {"negative", s.sanitized.negative},
                            {"clamped", s.sanitized.clamped}}}};
-      report["stages"] = StageCount(s.job);
+      report["stages"] = engine::StageCount(s.job);
     } else {
-      report["stages"] = StageCount(job);
+      report["stages"] = engine::StageCount(job);
     }
     if (options.json) {
       std::printf("%s\n", report.dump().c_str());
