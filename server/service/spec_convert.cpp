@@ -103,6 +103,12 @@ engine::OutputsJob ParseOutputs(const v1::OutputsSpec& spec) {
 
 void CheckOutputsNeeds(const engine::Job& job) {
   if (!job.outputs) return;
+  if (job.scene && !job.outputs->containers.empty()) {
+    Fail("outputs.containers",
+         "not written for a \"scene\": its planned levels are per-material level sets, not one mip "
+         "chain (bake the levels `probebake plan` prints as an explicit \"specular\" section to get "
+         "containers)");
+  }
   for (const engine::Container c : job.outputs->containers) {
     const std::string f = "outputs.containers: \"" + std::string(engine::ContainerName(c)) + "\"";
     switch (c) {

@@ -528,6 +528,10 @@ TEST(ContainersSpec, BadOutputsNameTheField) {
   ExpectSpecError(std::string("{") + kSpecular + R"(, "sh": {"order": 2},
                   "outputs": {"containers": ["gltf"]}})",
                   "outputs.containers");
+  // A scene's planned levels are not one chain: containers are refused, naming the field.
+  ExpectSpecError(R"({"scene": {"materials": [{"name": "Floor", "lobe": "ggx", "roughness": [0.5]}]},
+                  "outputs": {"containers": ["ktx2"]}})",
+                  "outputs.containers");
   // Accepted: order does not matter and is canonical.
   const engine::Job job = service::ToEngineJob(service::ParseSpecJson(
       "{" + sh + "," + kSpecular + R"(, "outputs": {"containers": ["sh_json", "gltf", "ktx2"]}})"));
