@@ -137,44 +137,38 @@ CubeMap GaussianProfileLevel(const CubeMap& source, double p, int size, Executor
   // counting several times.
   const std::vector<double> omega = FaceSolidAngles(w);
   const std::size_t face_texels = static_cast<std::size_t>(w) * w;
-  std::vector<double> a(6 * face_texels * 4), b(a.size());
-  std::array<bool, 6> live{};  // a face that is zero stays zero (PointLightBound lights one)
-  for (int f = 0; f < 6; ++f)
-    for (std::size_t t = 0; t < face_texels; ++t) {
-      const float* v = &base.texels[(f * face_texels + t) * 3];
-      double* o = &a[(f * face_texels + t) * 4];
-      for (int c = 0; c < 3; ++c) o[c] = v[c] * omega[t];
-      o[3] = omega[t];
-      live[f] = live[f] || v[0] != 0.0f || v[1] != 0.0f || v[2] != 0.0f;
-    }
-  const auto pass = [&](const std::vector<double>& in, std::vector<double>& dst, bool along_i) {
-    executor.ParallelFor(std::size_t{6} * w, 4, [&](std::size_t lo, std::size_t hi) {
-      for (std::size_t row = lo; row < hi; ++row) {
-        const std::size_t f = row / w, line = row % w;
-        if (!live[f]) continue;
-        const auto at = [&](int x) {
-          return (f * face_texels + (along_i ? line * w + x : x * w + line)) * 4;
-        };
-        for (int x = 0; x < w; ++x) {
-          double acc[4] = {0, 0, 0, 0};
-          for (int y = std::max(0, x - radius); y <= std::min(w - 1, x + radius); ++y) {
-            const double t = taps[static_cast<std::size_t>(std::abs(y - x))];
-            const double* s = &in[at(y)];
-            for (int c = 0; c < 4; ++c) acc[c] += t * s[c];
-          }
-          double* o = &dst[at(x)];
-          for (int c = 0; c < 4; ++c) o[c] = acc[c];
-        }
-      }
-    });
-  };
-  pass(a, b, true);
-  pass(b, a, false);
   CubeMap out(w);
-  for (std::size_t t = 0; t < 6 * face_texels; ++t) {
-    if (!live[t / face_texels]) continue;
-    for (int c = 0; c < 3; ++c)
-      out.texels[t * 3 + c] = static_cast<float>(a[t * 4 + c] / a[t * 4 + 3]);
+  std::vector<double> a(face_texels * 4), b(a.size());  // one face, RGB Omega and Omega
+  for (int f = 0; f < 6; ++f) {
+    const float* face = &base.texels[f * face_texels * 3];
+    // A face that is zero stays zero (PointLightBound lights one face).
+    if (std::all_of(face, face + face_texels * 3, [](float v) { return v == 0.0f; })) continue;
+    for (std::size_t t = 0; t < face_texels; ++t) {
+      for (int c = 0; c < 3; ++c) a[t * 4 + c] = face[t * 3 + c] * omega[t];
+      a[t * 4 + 3] = omega[t];
+    }
+    const auto pass = [&](const std::vector<double>& in, std::vector<double>& dst, bool along_i) {
+      executor.ParallelFor(static_cast<std::size_t>(w), 4, [&](std::size_t lo, std::size_t hi) {
+        for (std::size_t line = lo; line < hi; ++line) {
+          const auto at = [&](int x) { return (along_i ? line * w + x : x * w + line) * 4; };
+          for (int x = 0; x < w; ++x) {
+            double acc[4] = {0, 0, 0, 0};
+            for (int y = std::max(0, x - radius); y <= std::min(w - 1, x + radius); ++y) {
+              const double t = taps[static_cast<std::size_t>(std::abs(y - x))];
+              const double* src = &in[at(y)];
+              for (int c = 0; c < 4; ++c) acc[c] += t * src[c];
+            }
+            double* o = &dst[at(x)];
+            for (int c = 0; c < 4; ++c) o[c] = acc[c];
+          }
+        }
+      });
+    };
+    pass(a, b, true);
+    pass(b, a, false);
+    float* o = &out.texels[f * face_texels * 3];
+    for (std::size_t t = 0; t < face_texels; ++t)
+      for (int c = 0; c < 3; ++c) o[t * 3 + c] = static_cast<float>(a[t * 4 + c] / a[t * 4 + 3]);
   }
   if (directions.empty()) return ReduceTo(out, size);
   return SampleCubeAt(out, size, directions);
@@ -195,17 +189,26 @@ CubeMap BoxProfileLevel(const CubeMap& source, double p, int size,
   // quadruples per halving, the spread is at most (2 / m)^2 / 4.
   std::vector<double> variance;
   for (const CubeMap& mip : mips) {
-    const double m = mip.size;
-    double spread = 0.0;
-    for (const glm::dvec3& d : dirs) {
-      const FaceCoords fc = VectorToFaceCoords(d);
-      for (const double c : {fc.sc, fc.tc}) {
-        const double x = (c + 1.0) * 0.5 * m - 0.5;
-        const double f = x - std::floor(x);
-        spread += 0.5 * f * (1.0 - f);
+    const int m = mip.size;
+    const auto spread_at = [m](double c) {
+      const double x = (c + 1.0) * 0.5 * m - 0.5;
+      const double f = x - std::floor(x);
+      return f * (1.0 - f);
+    };
+    double spread = 0.0;  // mean over the texels of the per-axis f (1 - f)
+    if (directions.empty()) {
+      // Texel centres: the phase repeats every size / m texels along each axis, alike on every
+      // face and both axes.
+      const int r = size / m;
+      for (int i = 0; i < r; ++i) spread += spread_at(2.0 * (i + 0.5) / size - 1.0) / r;
+    } else {
+      for (const glm::dvec3& d : dirs) {
+        const FaceCoords fc = VectorToFaceCoords(d);
+        spread += 0.5 * (spread_at(fc.sc) + spread_at(fc.tc));
       }
+      spread /= static_cast<double>(dirs.size());
     }
-    variance.push_back(4.0 / (m * m) * (1.0 / 12.0 + spread / static_cast<double>(dirs.size())));
+    variance.push_back(4.0 / (static_cast<double>(m) * m) * (1.0 / 12.0 + spread));
   }
   const auto read = [&](std::size_t k) {
     if (k == 0 && directions.empty()) return mips[0];  // its texels at their own centres
@@ -268,9 +271,9 @@ double PointLightBound(Profile profile, double p, int size, int source_size, Edg
   std::vector<std::pair<std::size_t, std::size_t>> spots;  // (u, v) with u <= v
   for (std::size_t a = 0; a < axis.size(); ++a)
     for (std::size_t b = a; b < axis.size(); ++b) spots.emplace_back(a, b);
-  for (const auto& [a, b] : spots) {
-    const auto [i, u] = axis[a];
-    const auto [j, v] = axis[b];
+  const auto spot_error = [&](std::size_t n, Executor& inner) {
+    const auto [i, u] = axis[spots[n].first];
+    const auto [j, v] = axis[spots[n].second];
     // The light at the spot; the profile sees it in the texel that holds it (its reduction of
     // any finer source puts it there).
     const glm::dvec3 l = glm::normalize(FaceCoordsToVector(0, 2.0 * u - 1.0, 2.0 * v - 1.0));
@@ -279,7 +282,7 @@ double PointLightBound(Profile profile, double p, int size, int source_size, Edg
     for (int c = 0; c < 3; ++c) light.Texel(0, i, j)[c] = radiance;
     const CubeMap out = profile == Profile::kBox
                             ? BoxProfileLevel(light, p, size, directions)
-                            : GaussianProfileLevel(light, p, size, executor, directions);
+                            : GaussianProfileLevel(light, p, size, inner, directions);
     double e2 = 0.0, r2 = 0.0;
     for (std::size_t k = 0; k < out_dirs.size(); ++k) {
       const double c = glm::dot(out_dirs[k], l);
@@ -288,8 +291,18 @@ double PointLightBound(Profile profile, double p, int size, int source_size, Edg
       e2 += d * d;
       r2 += ref * ref;
     }
-    if (r2 > 0.0) worst = std::max(worst, std::sqrt(e2 / r2));
+    return r2 > 0.0 ? std::sqrt(e2 / r2) : 0.0;
+  };
+  std::vector<double> errors(spots.size(), 0.0);
+  if (profile == Profile::kBox) {
+    // Box levels are serial: the spots run side by side.
+    executor.ParallelFor(spots.size(), 1, [&](std::size_t lo, std::size_t hi) {
+      for (std::size_t n = lo; n < hi; ++n) errors[n] = spot_error(n, executor);
+    });
+  } else {
+    for (std::size_t n = 0; n < spots.size(); ++n) errors[n] = spot_error(n, executor);
   }
+  for (double e : errors) worst = std::max(worst, e);
   const std::lock_guard lock(memo_mutex);
   if (memo.size() >= kPointLightMemoMax) memo.clear();
   memo.emplace(key, worst);
