@@ -8,12 +8,14 @@
 
 #include <cerrno>
 #include <chrono>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <thread>
 #include <vector>
 
+#include "cli/exit_codes.h"
 #include "probebake/v1/service.grpc.pb.h"
 
 namespace probebake::cli {
@@ -126,6 +128,29 @@ std::string FindDaemonBinary() {
   }
   throw ConnectError("cannot find probebaked next to " + self.string() +
                      " or on PATH (set PROBEBAKED to its path, or give --server)");
+}
+
+int ExecDaemon(const std::vector<std::string>& args) {
+  std::string binary;
+  try {
+    binary = FindDaemonBinary();
+  } catch (const ConnectError& e) {
+    std::fprintf(stderr, "probebake: error: %s\n", e.what());
+    return kExitInternal;
+  }
+  std::vector<std::string> all = {binary};
+  all.insert(all.end(), args.begin(), args.end());
+  std::vector<char*> argv;
+  for (std::string& a : all) argv.push_back(a.data());
+  argv.push_back(nullptr);
+  std::fflush(stdout);
+  sigset_t none;
+  sigemptyset(&none);
+  ::pthread_sigmask(SIG_SETMASK, &none, nullptr);
+  ::execv(binary.c_str(), argv.data());
+  std::fprintf(stderr, "probebake: error: cannot run %s: %s\n", binary.c_str(),
+               std::strerror(errno));
+  return kExitInternal;
 }
 
 std::shared_ptr<grpc::Channel> Connect(const ServerTarget& target, bool verbose) {

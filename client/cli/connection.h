@@ -8,6 +8,7 @@
 #include <memory>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 namespace probebake::cli {
 
@@ -32,6 +33,11 @@ std::string LocalSocketPath();
 
 // The probebaked binary: $PROBEBAKED, else next to this program, else on PATH. Throws ConnectError.
 std::string FindDaemonBinary();
+
+// Runs `probebaked ARGS...` (FindDaemonBinary) in place of this process, with the signals the
+// interrupt watcher blocks unblocked again so Ctrl-C reaches it. Returns only when that fails,
+// with the exit code for it (the error printed).
+int ExecDaemon(const std::vector<std::string>& args);
 
 // A channel on which the server answered ServerInfo. For a local target, starts the daemon if
 // needed and waits up to 30 s for it. `verbose` prints what is done on stderr. Throws ConnectError.

@@ -29,6 +29,10 @@ struct CachedFile {
   BlobBytes bytes;
 };
 
+// The regular files of an output folder as blobs, sorted by name (what Store takes). Throws
+// EngineError(kIo) for a file it cannot read back.
+std::vector<CachedFile> ReadOutputFolder(const std::string& dir);
+
 class ResultCache {
  public:
   // Opens (creating and recovering) the cache in `dir`. `max_bytes` caps the blobs (<= 0: none).

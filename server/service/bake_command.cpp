@@ -7,7 +7,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <iterator>
 #include <memory>
 #include <sstream>
 
@@ -86,23 +85,6 @@ void WriteBytes(const fs::path& path, const std::string& bytes) {
   std::ofstream out(path, std::ios::binary);
   out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
   if (!out.flush()) throw EngineError(ErrorCode::kIo, path.string() + ": cannot write");
-}
-
-// The files of an output folder as blobs, sorted by name.
-std::vector<cache::CachedFile> ReadOutputs(const std::string& dir) {
-  std::vector<cache::CachedFile> files;
-  for (const auto& entry : fs::directory_iterator(dir)) {
-    if (!entry.is_regular_file()) continue;
-    std::ifstream in(entry.path(), std::ios::binary);
-    auto bytes = std::make_shared<std::string>(std::istreambuf_iterator<char>(in),
-                                               std::istreambuf_iterator<char>());
-    if (!in.eof() && in.fail())
-      throw EngineError(ErrorCode::kIo, entry.path().string() + ": cannot read back");
-    files.push_back({entry.path().filename().string(), cache::DigestOf(*bytes), bytes});
-  }
-  std::sort(files.begin(), files.end(),
-            [](const cache::CachedFile& a, const cache::CachedFile& b) { return a.path < b.path; });
-  return files;
 }
 
 }  // namespace
@@ -212,7 +194,7 @@ int RunBakeCommand(const BakeCommandOptions& options) {
     nlohmann::json manifest;
     engine::PublishOutputDir(options.out, [&](const std::string& tmp) {
       manifest = engine::WriteBakeOutputs(result, tmp);
-      if (results) outputs = ReadOutputs(tmp);
+      if (results) outputs = cache::ReadOutputFolder(tmp);
     });
     print_warnings(manifest);
     if (results) {

@@ -2,7 +2,6 @@
 
 #include <google/protobuf/util/json_util.h>
 
-#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cmath>
@@ -10,7 +9,6 @@
 #include <filesystem>
 #include <fstream>
 #include <iostream>
-#include <iterator>
 #include <memory>
 #include <set>
 #include <sstream>
@@ -90,22 +88,6 @@ class BatchProgress final : public engine::JobControl {
   bool json_;
   bool quiet_;
 };
-
-std::vector<cache::CachedFile> ReadOutputs(const std::string& dir) {
-  std::vector<cache::CachedFile> files;
-  for (const auto& entry : fs::directory_iterator(dir)) {
-    if (!entry.is_regular_file()) continue;
-    std::ifstream in(entry.path(), std::ios::binary);
-    auto bytes = std::make_shared<std::string>(std::istreambuf_iterator<char>(in),
-                                               std::istreambuf_iterator<char>());
-    if (!in.eof() && in.fail())
-      throw EngineError(ErrorCode::kIo, entry.path().string() + ": cannot read back");
-    files.push_back({entry.path().filename().string(), cache::DigestOf(*bytes), bytes});
-  }
-  std::sort(files.begin(), files.end(),
-            [](const cache::CachedFile& a, const cache::CachedFile& b) { return a.path < b.path; });
-  return files;
-}
 
 void Emit(bool json, const nlohmann::json& e) {
   if (!json) return;
@@ -278,7 +260,7 @@ int RunBatchCommand(const BatchCommandOptions& options) {
         std::vector<cache::CachedFile> outputs;
         engine::PublishOutputDir(dir.string(), [&](const std::string& tmp) {
           engine::WriteBakeOutputs(result, tmp);
-          if (results) outputs = ReadOutputs(tmp);
+          if (results) outputs = cache::ReadOutputFolder(tmp);
         });
         if (results) {
           try {

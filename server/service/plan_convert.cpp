@@ -2,33 +2,17 @@
 
 #include <cmath>
 #include <set>
-#include <sstream>
 
 #include "engine/errors.h"
+#include "service/spec_checks.h"
 
 namespace probebake::service {
 
 namespace {
 
-using engine::EngineError;
-using engine::ErrorCode;
-
-[[noreturn]] void Fail(const std::string& field, const std::string& what) {
-  throw EngineError(ErrorCode::kInvalidSpec, field + ": " + what);
-}
-
-std::string Fmt(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
-double Check(const std::string& field, double v, double lo, double hi) {
-  if (!std::isfinite(v) || v < lo || v > hi) {
-    Fail(field, Fmt(v) + " is outside [" + Fmt(lo) + ", " + Fmt(hi) + "]");
-  }
-  return v;
-}
+using spec_checks::CheckRange;
+using spec_checks::Fail;
+using spec_checks::Fmt;
 
 }  // namespace
 
@@ -88,10 +72,10 @@ engine::SceneJob ToSceneJob(const v1::SceneSpec& scene) {
       }
       if (p.values.size() > 64) Fail(pf, "give at most 64 values");
       for (int k = 0; k < p.values.size(); ++k)
-        out.values.push_back(Check(pf + "[" + std::to_string(k) + "]", p.values[k], 0, p.hi));
+        out.values.push_back(CheckRange(pf + "[" + std::to_string(k) + "]", p.values[k], 0, p.hi));
       if (p.has_range) {
-        const double lo = Check(pf + "_range.min", p.range.min(), 0, p.hi);
-        const double hi = Check(pf + "_range.max", p.range.max(), 0, p.hi);
+        const double lo = CheckRange(pf + "_range.min", p.range.min(), 0, p.hi);
+        const double hi = CheckRange(pf + "_range.max", p.range.max(), 0, p.hi);
         if (lo > hi) Fail(pf + "_range", "min " + Fmt(lo) + " is above max " + Fmt(hi));
         out.range_min = lo;
         out.range_max = hi;

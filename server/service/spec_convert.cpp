@@ -3,13 +3,10 @@
 #include <google/protobuf/util/json_util.h>
 
 #include <algorithm>
-#include <cmath>
-#include <initializer_list>
-#include <sstream>
-#include <utility>
 
 #include "engine/errors.h"
 #include "service/plan_convert.h"
+#include "service/spec_checks.h"
 
 namespace probebake::service {
 
@@ -18,34 +15,10 @@ using engine::ErrorCode;
 
 namespace {
 
-[[noreturn]] void Fail(const std::string& field, const std::string& what) {
-  throw EngineError(ErrorCode::kInvalidSpec, field + ": " + what);
-}
-
-std::string Fmt(double v) {
-  std::ostringstream s;
-  s << v;
-  return s.str();
-}
-
-template <typename E>
-E Choose(const std::string& field, const std::string& value,
-         std::initializer_list<std::pair<const char*, E>> choices, E empty_value) {
-  if (value.empty()) return empty_value;
-  std::string names;
-  for (const auto& [name, v] : choices) {
-    if (value == name) return v;
-    names += std::string(names.empty() ? "" : ", ") + "\"" + name + "\"";
-  }
-  Fail(field, "\"" + value + "\" is not one of " + names);
-}
-
-double CheckRange(const std::string& field, double v, double lo, double hi, bool lo_open = false) {
-  if (!std::isfinite(v) || v < lo || v > hi || (lo_open && v == lo)) {
-    Fail(field, Fmt(v) + " is outside " + (lo_open ? "(" : "[") + Fmt(lo) + ", " + Fmt(hi) + "]");
-  }
-  return v;
-}
+using spec_checks::CheckRange;
+using spec_checks::Choose;
+using spec_checks::Fail;
+using spec_checks::Fmt;
 
 int CheckSize(const std::string& field, std::uint32_t v, int hi) {
   if (v < 1 || v > static_cast<std::uint32_t>(hi)) {

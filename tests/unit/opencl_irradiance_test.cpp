@@ -14,7 +14,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <glm/geometric.hpp>
 #include <random>
 
@@ -24,47 +23,14 @@
 #include "engine/opencl/runtime.h"
 #include "engine/probe.h"
 #include "engine/reference.h"
+#include "support/engine_cases.h"
 #include "support/opencl_fixture.h"
 
 namespace probebake::engine {
 namespace {
 
-namespace fs = std::filesystem;
-
-using test_support::TestRuntime;
-
 using test_support::TestExecutor;
-
-// A probe of tests/data (the first lat-long one) at face size `face`, else a synthetic sky.
-CubeMap TestProbe(int face, std::string* name) {
-  std::error_code ec;
-  std::vector<fs::path> files;
-  for (const auto& e : fs::directory_iterator(PROBEBAKE_TEST_DATA, ec))
-    if (e.path().extension() == ".exr") files.push_back(e.path());
-  std::sort(files.begin(), files.end());
-  for (const fs::path& f : files) {
-    InputOptions io;
-    io.face_size = face;
-    Probe p = LoadProbe(ReadFileBytes(f.string(), {}), io, {}, f.string());
-    if (p.layout == Layout::kLatLong) {
-      *name = f.filename().string();
-      return std::move(p.cube);
-    }
-  }
-  *name = "synthetic sky";
-  CubeMap c(face);
-  for (int f = 0; f < 6; ++f)
-    for (int j = 0; j < face; ++j)
-      for (int i = 0; i < face; ++i) {
-        const glm::dvec3 d = TexelDirection(f, i, j, face);
-        float* t = c.Texel(f, i, j);
-        t[0] = static_cast<float>(0.2 + 0.5 * std::max(0.0, d.y) +
-                                  3.0 * std::pow(std::max(0.0, d.x), 40.0));
-        t[1] = static_cast<float>(0.3 + 0.6 * std::max(0.0, d.y));
-        t[2] = static_cast<float>(0.4 + 1.2 * std::max(0.0, d.y) + 0.1 * d.z);
-      }
-  return c;
-}
+using test_support::TestRuntime;
 
 double RelRms(const CubeMap& out, const SourceTexels& src) {
   const std::vector<glm::dvec3> dirs = CubeDirections(out.size);
@@ -83,8 +49,8 @@ constexpr double kBound = 1e-3;
 
 TEST(OpenClIrradiance, ProbeWithinBound) {
   NullJobControl control;
-  std::string name;
-  const CubeMap cube = TestProbe(64, &name);
+  // The first probe of tests/data.
+  const auto [name, cube] = test_support::BundledProbes(64).front();
   const SourceTexels src = MakeSourceTexels(cube);
   opencl::DeviceSource device(TestRuntime(), cube, TestExecutor());
   for (int size : {16, 8, 2, 1}) {

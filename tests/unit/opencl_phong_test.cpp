@@ -23,7 +23,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <filesystem>
 #include <glm/geometric.hpp>
 #include <numbers>
 #include <random>
@@ -42,66 +41,24 @@
 #include "engine/reference.h"
 #include "engine/shininess.h"
 #include "service/spec_convert.h"
+#include "support/engine_cases.h"
 #include "support/opencl_fixture.h"
 #include "support/test_files.h"
 
 namespace probebake::engine {
 namespace {
 
-namespace fs = std::filesystem;
+using test_support::BundledProbes;
+using test_support::CompareToReference;
+using test_support::CornerSun;
+using test_support::ProbeOfCube;
+using test_support::ReferenceError;
 using test_support::TestExecutor;
 using test_support::TestRuntime;
 
-std::vector<std::pair<std::string, CubeMap>> Probes(int face) {
-  std::vector<std::pair<std::string, CubeMap>> out;
-  std::vector<fs::path> files;
-  std::error_code ec;
-  for (const auto& e : fs::directory_iterator(fs::path(PROBEBAKE_TEST_DATA), ec))
-    if (e.path().extension() == ".exr") files.push_back(e.path());
-  std::sort(files.begin(), files.end());
-  for (const fs::path& f : files) {
-    InputOptions io;
-    io.face_size = face;
-    Probe p = LoadProbe(ReadFileBytes(f.string(), {}), io, {}, f.string());
-    out.emplace_back(f.filename().string(), std::move(p.cube));
-  }
-  return out;
-}
-
+// This file's fixed texel samples (test_support::SampleTexels, seeded per size).
 std::vector<std::size_t> Texels(int size, std::size_t count) {
-  const std::size_t n = std::size_t{6} * size * size;
-  std::vector<std::size_t> t;
-  if (n <= count) {
-    for (std::size_t k = 0; k < n; ++k) t.push_back(k);
-    return t;
-  }
-  std::mt19937 rng(777u + static_cast<unsigned>(size));
-  std::uniform_int_distribution<std::size_t> u(0, n - 1);
-  for (std::size_t k = 0; k < count; ++k) t.push_back(u(rng));
-  return t;
-}
-
-struct Error {
-  double rel_rms = 0, worst_texel = 0;
-};
-
-Error Compare(const CubeMap& out, const SourceTexels& src, const ReferenceLobe& lobe,
-              const std::vector<std::size_t>& texels, const std::vector<glm::dvec3>& dirs_in = {}) {
-  const std::vector<glm::dvec3> dirs = dirs_in.empty() ? CubeDirections(out.size) : dirs_in;
-  double e2 = 0, r2 = 0, worst = 0;
-  for (std::size_t t : texels) {
-    const auto ref = ReferenceFilterAt(src, lobe, dirs[t]);
-    double te = 0, tr = 0;
-    for (int c = 0; c < 3; ++c) {
-      const double d = out.texels[t * 3 + c] - ref[c];
-      te += d * d;
-      tr += ref[c] * ref[c];
-    }
-    e2 += te;
-    r2 += tr;
-    if (tr > 0) worst = std::max(worst, std::sqrt(te / tr));
-  }
-  return {r2 > 0 ? std::sqrt(e2 / r2) : 0.0, worst};
+  return test_support::SampleTexels(size, count, 777u + static_cast<unsigned>(size));
 }
 
 bool AllFinite(const CubeMap& c) {
@@ -125,14 +82,14 @@ TEST(OpenClPhong, ProbesWithinProfileBound) {
   // Source 64, a resolution-matched chain (sizes from LevelSizeForExponent) from p = 1 to the
   // mirror threshold (64^2).
   const double exponents[] = {0.0625, 0.25, 1, 4, 16, 64, 256, 1024, 4000};
-  for (auto& [name, cube] : Probes(64)) {
+  for (auto& [name, cube] : BundledProbes(64)) {
     const SourceTexels src = MakeSourceTexels(cube);
     opencl::DeviceSource device(TestRuntime(), cube, TestExecutor(), 0);
     for (double p : exponents) {
       const int size = LevelSizeForExponent(p, 64);
       const CubeMap out = opencl::PhongGather(device, p, size, {}, {}, control);
       ASSERT_TRUE(AllFinite(out));
-      const Error e = Compare(out, src, Phong(p), Texels(size, 96));
+      const ReferenceError e = CompareToReference(out, src, Phong(p), Texels(size, 96));
       std::printf("phong %-12s p %6g size %2d: relative RMS %.2e (worst texel %.2e)\n",
                   name.c_str(), p, size, e.rel_rms, e.worst_texel);
       EXPECT_LT(e.rel_rms, kPhongProfileBound) << name << " p " << p;
@@ -153,31 +110,6 @@ TEST(OpenClPhong, ConstantInputIsExact) {
   }
 }
 
-// A 0.5-degree sun of 1e6 centred on the cube corner (1, 1, 1) over a sky of 1, face n.
-CubeMap CornerSun(int n) {
-  CubeMap cube(n);
-  const glm::dvec3 sun = glm::normalize(glm::dvec3(1, 1, 1));
-  const double cos_r = std::cos(0.25 * std::numbers::pi / 180.0);
-  for (int f = 0; f < 6; ++f)
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i) {
-        int inside = 0;
-        constexpr int kSub = 32;
-        if (glm::dot(TexelDirection(f, i, j, n), sun) > 0.99) {
-          for (int sj = 0; sj < kSub; ++sj)
-            for (int si = 0; si < kSub; ++si) {
-              const glm::dvec3 s =
-                  glm::normalize(FaceCoordsToVector(f, 2.0 * (i + (si + 0.5) / kSub) / n - 1.0,
-                                                    2.0 * (j + (sj + 0.5) / kSub) / n - 1.0));
-              inside += glm::dot(s, sun) >= cos_r;
-            }
-        }
-        for (int c = 0; c < 3; ++c)
-          cube.Texel(f, i, j)[c] = static_cast<float>(1.0 + 1e6 * inside / (kSub * kSub));
-      }
-  return cube;
-}
-
 TEST(OpenClPhong, HalfDegreeSunOnCubeCorner) {
   NullJobControl control;
   const CubeMap cube = CornerSun(64);
@@ -195,7 +127,8 @@ TEST(OpenClPhong, HalfDegreeSunOnCubeCorner) {
     std::mt19937 rng(7);
     std::shuffle(far.begin(), far.end(), rng);
     far.resize(std::min<std::size_t>(far.size(), 64));
-    const Error en = Compare(out, src, Phong(p), near), ef = Compare(out, src, Phong(p), far);
+    const ReferenceError en = CompareToReference(out, src, Phong(p), near);
+    const ReferenceError ef = CompareToReference(out, src, Phong(p), far);
     std::printf("phong corner sun p %5g size %2d: near %.2e, sky %.2e (worst %.2e)\n", p, size,
                 en.rel_rms, ef.rel_rms, ef.worst_texel);
     EXPECT_LT(en.rel_rms, kPhongProfileBound) << "near the sun, p " << p;
@@ -223,7 +156,7 @@ TEST(OpenClPhong, HotTexelOnEdge) {
       if (out.texels[t * 3] > out.texels[best * 3]) best = t;
     }
     EXPECT_GT(glm::dot(CubeDirections(size)[best], hot), std::cos(2.5 * 2.0 / size));
-    const Error e = Compare(out, src, Phong(p), Texels(size, 1u << 20));
+    const ReferenceError e = CompareToReference(out, src, Phong(p), Texels(size, 1u << 20));
     std::printf("phong hot texel p %5g size %2d: relative RMS %.2e\n", p, size, e.rel_rms);
     EXPECT_LT(e.rel_rms, kPhongProfileBound) << "p " << p;
   }
@@ -245,7 +178,7 @@ TEST(OpenClPhong, HighShininess) {
   EXPECT_FALSE(PhongLevelIsMirror(p4, n));
   const CubeMap out = opencl::PhongGather(device, p4, n, {}, {}, control);
   ASSERT_TRUE(AllFinite(out));
-  const Error e = Compare(out, src, Phong(p4), Texels(n, 256));
+  const ReferenceError e = CompareToReference(out, src, Phong(p4), Texels(n, 256));
   std::printf("phong s 1e4 (p %.1f) size %d: relative RMS %.2e\n", p4, n, e.rel_rms);
   EXPECT_LT(e.rel_rms, kPhongProfileBound);
   // s = 1e5: the mirror rule applies; the source itself differs from the reference by the
@@ -255,7 +188,7 @@ TEST(OpenClPhong, HighShininess) {
   // checks the rule and that the mirror level is at least as close as that.
   const double p5 = BlinnToPhongExponent(1e5);
   EXPECT_TRUE(PhongLevelIsMirror(p5, n));
-  const Error em = Compare(cube, src, Phong(p5), Texels(n, 256));
+  const ReferenceError em = CompareToReference(cube, src, Phong(p5), Texels(n, 256));
   std::printf("mirror for s 1e5 (p %.1f): relative RMS %.2e\n", p5, em.rel_rms);
   EXPECT_LT(em.rel_rms, 0.3);
 }
@@ -266,12 +199,7 @@ TEST(OpenClPhong, BakeWritesTheManifest) {
   Executor& executor = TestExecutor();
   NullJobControl control;
   EngineContext context{executor, IdentityFor(&TestRuntime()), &TestRuntime()};
-  Probe probe;
-  probe.cube = Probes(32).front().second;
-  probe.layout = Layout::kCubeStack;
-  probe.width = 32;
-  probe.height = 6 * 32;
-  probe.digest = "sha256:test";
+  const Probe probe = ProbeOfCube(BundledProbes(32).front().second);
   const Job job = service::ToEngineJob(service::ParseSpecJson(R"({"specular": {
       "lobe": "blinn", "edge_fixup": "blend2",
       "levels": [{"shininess": 1e5}, {"shininess": 1000, "size": 16}, {"shininess": 250, "size": 8},
@@ -306,7 +234,7 @@ TEST(OpenClPhong, MovedDirectionsWithinProfileBound) {
   NullJobControl control;
   CubeMap hot(32);
   for (int c = 0; c < 3; ++c) hot.Texel(kPosX, 16, 0)[c] = 1e3f;
-  std::vector<std::pair<std::string, CubeMap>> inputs = Probes(32);
+  std::vector<std::pair<std::string, CubeMap>> inputs = BundledProbes(32);
   inputs.emplace_back("corner sun", CornerSun(32));
   inputs.emplace_back("hot texel", hot);
   for (const auto& [name, cube] : inputs) {
@@ -323,12 +251,13 @@ TEST(OpenClPhong, MovedDirectionsWithinProfileBound) {
         ASSERT_EQ(dirs.size(), std::size_t{6} * size * size);
         const CubeMap out = opencl::PhongGather(device, p, size, dirs, {}, control);
         ASSERT_TRUE(AllFinite(out));
-        const Error e = Compare(out, src, Phong(p), Texels(size, 256), dirs);
+        const ReferenceError e = CompareToReference(out, src, Phong(p), Texels(size, 256), dirs);
         std::printf("%-10s %-4s %-10s p %5g size %2d: relative RMS %.2e\n",
                     std::string(ProfileName(profile)).c_str(),
                     std::string(EdgeFixupName(spec.edge_fixup)).c_str(), name.c_str(), p, size,
                     e.rel_rms);
-        EXPECT_LT(e.rel_rms, kPhongProfileBound) << ProfileName(profile) << " " << name << " p " << p;
+        EXPECT_LT(e.rel_rms, kPhongProfileBound)
+            << ProfileName(profile) << " " << name << " p " << p;
       }
     }
   }
@@ -340,12 +269,7 @@ TEST(OpenClPhong, GgxWithBentAndWarp) {
   Executor& executor = TestExecutor();
   NullJobControl control;
   EngineContext context{executor, IdentityFor(&TestRuntime()), &TestRuntime()};
-  Probe probe;
-  probe.cube = Probes(32).front().second;
-  probe.layout = Layout::kCubeStack;
-  probe.width = 32;
-  probe.height = 6 * 32;
-  probe.digest = "sha256:test";
+  const Probe probe = ProbeOfCube(BundledProbes(32).front().second);
   for (const char* fixup : {"bent", "warp"}) {
     const Job job = service::ToEngineJob(service::ParseSpecJson(
         std::string(R"({"specular": {"lobe": "ggx", "edge_fixup": ")") + fixup +

@@ -7,7 +7,6 @@
 #include <algorithm>
 #include <cmath>
 #include <cstdio>
-#include <numbers>
 #include <random>
 #include <set>
 #include <string>
@@ -18,7 +17,6 @@
 #include "engine/cubemap.h"
 #include "engine/errors.h"
 #include "engine/executor.h"
-#include "engine/image.h"
 #include "engine/job.h"
 #include "engine/lod.h"
 #include "engine/phong_bake.h"
@@ -27,6 +25,7 @@
 #include "engine/seams.h"
 #include "engine/shininess.h"
 #include "service/spec_convert.h"
+#include "support/engine_cases.h"
 
 namespace probebake::engine {
 namespace {
@@ -318,12 +317,7 @@ TEST(PhongProfiles, BoxAndGaussianWithinTheirDerivedBound) {
   Executor executor(2);
   std::vector<std::pair<std::string, CubeMap>> inputs;
   inputs.emplace_back("smooth", TestCube(32));
-  for (const char* name : {"studio.exr", "sunset.exr"}) {
-    InputOptions io;
-    io.face_size = 32;
-    const std::string path = std::string(PROBEBAKE_TEST_DATA) + "/" + name;
-    inputs.emplace_back(name, LoadProbe(ReadFileBytes(path, {}), io, {}, path).cube);
-  }
+  for (auto& probe : test_support::BundledProbes(32)) inputs.push_back(std::move(probe));
   NullJobControl control;
   for (const auto& [name, cube] : inputs) {
     const SourceTexels src = MakeSourceTexels(cube);
@@ -370,29 +364,6 @@ double SampledRelRms(const CubeMap& out, const SourceTexels& src, double p, int 
 // 64 source. Outputs are finite and non-negative and within each level's derived bound.
 TEST(PhongProfiles, BoxAndGaussianHardCases) {
   Executor executor(2);
-  const auto corner_sun = [](int n) {
-    CubeMap cube(n);
-    const glm::dvec3 sun = glm::normalize(glm::dvec3(1, 1, 1));
-    const double cos_r = std::cos(0.25 * std::numbers::pi / 180.0);
-    constexpr int kSub = 32;
-    for (int f = 0; f < 6; ++f)
-      for (int j = 0; j < n; ++j)
-        for (int i = 0; i < n; ++i) {
-          int inside = 0;
-          if (glm::dot(TexelDirection(f, i, j, n), sun) > 0.99) {
-            for (int sj = 0; sj < kSub; ++sj)
-              for (int si = 0; si < kSub; ++si) {
-                const glm::dvec3 d =
-                    glm::normalize(FaceCoordsToVector(f, 2.0 * (i + (si + 0.5) / kSub) / n - 1.0,
-                                                      2.0 * (j + (sj + 0.5) / kSub) / n - 1.0));
-                inside += glm::dot(d, sun) >= cos_r;
-              }
-          }
-          for (int c = 0; c < 3; ++c)
-            cube.Texel(f, i, j)[c] = static_cast<float>(1.0 + 1e6 * inside / (kSub * kSub));
-        }
-    return cube;
-  };
   CubeMap hot(32);
   for (int c = 0; c < 3; ++c) hot.Texel(0, 16, 0)[c] = 1e3f;
   struct Case {
@@ -400,9 +371,9 @@ TEST(PhongProfiles, BoxAndGaussianHardCases) {
     CubeMap cube;
     std::vector<double> p;
   };
-  const Case cases[] = {{"corner sun", corner_sun(32), {4.0, 64.0, 1000.0}},
+  const Case cases[] = {{"corner sun", test_support::CornerSun(32), {4.0, 64.0, 1000.0}},
                         {"hot texel", hot, {10.0, 100.0, 800.0}},
-                        {"s 1e4", corner_sun(64), {BlinnToPhongExponent(1e4)}}};
+                        {"s 1e4", test_support::CornerSun(64), {BlinnToPhongExponent(1e4)}}};
   for (const Case& c : cases) {
     const SourceTexels src = MakeSourceTexels(c.cube);
     for (double p : c.p) {

@@ -2,13 +2,28 @@
 
 #include <Imath/half.h>
 
+#include <algorithm>
 #include <cstdio>
 #include <fstream>
+#include <string>
 
 #include "engine/errors.h"
 #include "engine/image.h"
 
 namespace probebake::engine {
+
+void CheckMipChain(const std::string& path, std::span<const CubeMap> mips, const char* container) {
+  if (mips.empty()) throw EngineError(ErrorCode::kInvalidSpec, path + ": no mips to write");
+  const int s0 = mips[0].size;
+  for (std::size_t i = 0; i < mips.size(); ++i) {
+    if (mips[i].size != std::max(1, s0 >> i)) {
+      throw EngineError(ErrorCode::kInvalidSpec,
+                        path + ": mip " + std::to_string(i) + " has face size " +
+                            std::to_string(mips[i].size) + ", a " + container + " chain needs " +
+                            std::to_string(std::max(1, s0 >> i)));
+    }
+  }
+}
 
 std::string OutputsKeyText(const std::optional<OutputsJob>& outputs) {
   if (!outputs) return "";

@@ -56,6 +56,10 @@ std::vector<CubeMap> BuildMipChain(std::span<const CubeMap* const> levels, const
 // Float -> half with the kHalfMax clamp; `clamped` counts the values that were clamped.
 std::uint16_t ToHalfClamped(float v, std::int64_t& clamped);
 
+// Throws EngineError(kInvalidSpec) unless `mips` is a non-empty halving chain of face sizes
+// (mip i of face max(1, S0 >> i)), naming `path` and the `container` ("KTX2", "DDS").
+void CheckMipChain(const std::string& path, std::span<const CubeMap> mips, const char* container);
+
 // KTX 2.0 cube (faceCount 6, levelCount = mips.size(), mips[0] the largest), supercompression
 // none, RGBA (alpha 1). Returns the number of values clamped to 65504 (rgba16f).
 std::int64_t WriteKtx2Cube(const std::string& path, std::span<const CubeMap> mips,

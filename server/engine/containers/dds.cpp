@@ -42,16 +42,8 @@ std::uint32_t FourCc(const char (&s)[5]) {
 
 std::int64_t WriteDdsCube(const std::string& path, std::span<const CubeMap> mips,
                           Ktx2Format format) {
-  if (mips.empty()) throw EngineError(ErrorCode::kInvalidSpec, path + ": no mips to write");
+  CheckMipChain(path, mips, "DDS");
   const int s0 = mips[0].size;
-  for (std::size_t i = 0; i < mips.size(); ++i) {
-    if (mips[i].size != std::max(1, s0 >> i)) {
-      throw EngineError(ErrorCode::kInvalidSpec,
-                        path + ": mip " + std::to_string(i) + " has face size " +
-                            std::to_string(mips[i].size) + ", a DDS chain needs " +
-                            std::to_string(std::max(1, s0 >> i)));
-    }
-  }
   const auto size = static_cast<std::uint32_t>(s0);
   const bool half = format == Ktx2Format::kRgba16f;
   containers_internal::ByteWriter w;

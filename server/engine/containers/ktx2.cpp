@@ -67,16 +67,8 @@ void WriteKeyValue(containers_internal::ByteWriter& w, const std::string& key,
 
 std::int64_t WriteKtx2Cube(const std::string& path, std::span<const CubeMap> mips,
                            Ktx2Format format) {
-  if (mips.empty()) throw EngineError(ErrorCode::kInvalidSpec, path + ": no mips to write");
+  CheckMipChain(path, mips, "KTX2");
   const int s0 = mips[0].size;
-  for (std::size_t i = 0; i < mips.size(); ++i) {
-    if (mips[i].size != std::max(1, s0 >> i)) {
-      throw EngineError(ErrorCode::kInvalidSpec,
-                        path + ": mip " + std::to_string(i) + " has face size " +
-                            std::to_string(mips[i].size) + ", a KTX2 chain needs " +
-                            std::to_string(std::max(1, s0 >> i)));
-    }
-  }
   const bool half = format == Ktx2Format::kRgba16f;
   const std::uint32_t channel_bits = half ? 16 : 32;
   const std::uint32_t texel_bytes = channel_bits / 8 * 4;

@@ -1,0 +1,48 @@
+// The spec converters' shared checks (spec_convert.cpp, plan_convert.cpp): every failure is an
+// EngineError(kInvalidSpec) whose message starts with the field's name.
+#pragma once
+
+#include <cmath>
+#include <cstdint>
+#include <initializer_list>
+#include <sstream>
+#include <string>
+#include <utility>
+
+#include "engine/errors.h"
+
+namespace probebake::service::spec_checks {
+
+[[noreturn]] inline void Fail(const std::string& field, const std::string& what) {
+  throw engine::EngineError(engine::ErrorCode::kInvalidSpec, field + ": " + what);
+}
+
+inline std::string Fmt(double v) {
+  std::ostringstream s;
+  s << v;
+  return s.str();
+}
+
+// The choice named `value` (`empty_value` for ""), else a failure listing the names.
+template <typename E>
+E Choose(const std::string& field, const std::string& value,
+         std::initializer_list<std::pair<const char*, E>> choices, E empty_value) {
+  if (value.empty()) return empty_value;
+  std::string names;
+  for (const auto& [name, v] : choices) {
+    if (value == name) return v;
+    names += std::string(names.empty() ? "" : ", ") + "\"" + name + "\"";
+  }
+  Fail(field, "\"" + value + "\" is not one of " + names);
+}
+
+// `v` when finite and within [lo, hi] (or (lo, hi] with `lo_open`).
+inline double CheckRange(const std::string& field, double v, double lo, double hi,
+                         bool lo_open = false) {
+  if (!std::isfinite(v) || v < lo || v > hi || (lo_open && v == lo)) {
+    Fail(field, Fmt(v) + " is outside " + (lo_open ? "(" : "[") + Fmt(lo) + ", " + Fmt(hi) + "]");
+  }
+  return v;
+}
+
+}  // namespace probebake::service::spec_checks
