@@ -58,6 +58,11 @@ engine::CubeMap CornerSun(int n) {
   return cube;
 }
 
+bool AllFinite(const engine::CubeMap& cube) {
+  return std::all_of(cube.texels.begin(), cube.texels.end(),
+                     [](float v) { return std::isfinite(v); });
+}
+
 engine::Probe ProbeOfCube(engine::CubeMap cube) {
   engine::Probe probe;
   probe.width = cube.size;

@@ -24,6 +24,9 @@ std::vector<std::pair<std::string, engine::CubeMap>> BundledProbes(int face);
 // corner texels of three faces share it (rasterised with 32 x 32 sub-samples per texel).
 engine::CubeMap CornerSun(int n);
 
+// True when every value of `cube` is finite.
+bool AllFinite(const engine::CubeMap& cube);
+
 // `cube` as a probe of the cube-stack layout (digest "sha256:test").
 engine::Probe ProbeOfCube(engine::CubeMap cube);
 

@@ -25,12 +25,14 @@
 #include "engine/probe.h"
 #include "service/exit_codes.h"
 #include "support/cube_images.h"
+#include "support/engine_cases.h"
 #include "support/test_files.h"
 
 namespace probebake::engine {
 namespace {
 
 namespace fs = std::filesystem;
+using test_support::AllFinite;
 using testing::RgbImage;
 using testing::ScratchDir;
 
@@ -62,12 +64,6 @@ std::string ExpectError(ErrorCode code, Fn&& fn) {
   }
   ADD_FAILURE() << "expected EngineError " << ErrorCodeName(code) << ", nothing was thrown";
   return {};
-}
-
-bool AllFinite(const CubeMap& c) {
-  for (float v : c.texels)
-    if (!std::isfinite(v)) return false;
-  return true;
 }
 
 // --- sanitising -------------------------------------------------------------------------------

@@ -48,6 +48,7 @@
 namespace probebake::engine {
 namespace {
 
+using test_support::AllFinite;
 using test_support::BundledProbes;
 using test_support::CompareToReference;
 using test_support::CornerSun;
@@ -59,10 +60,6 @@ using test_support::TestRuntime;
 // This file's fixed texel samples (test_support::SampleTexels, seeded per size).
 std::vector<std::size_t> Texels(int size, std::size_t count) {
   return test_support::SampleTexels(size, count, 777u + static_cast<unsigned>(size));
-}
-
-bool AllFinite(const CubeMap& c) {
-  return std::all_of(c.texels.begin(), c.texels.end(), [](float v) { return std::isfinite(v); });
 }
 
 ReferenceLobe Phong(double p) { return ReferenceLobe{ReferenceKernel::kPhong, p, 0.0}; }
