@@ -34,7 +34,7 @@
 #include <thread>
 #include <vector>
 
-#include "engine/digest.h"
+#include "engine/base/digest.h"
 #include "probebake/v1/service.grpc.pb.h"
 
 namespace {

@@ -6,16 +6,16 @@
 #include <cstdio>
 #include <glm/geometric.hpp>
 
-#include "engine/bake.h"
-#include "engine/cubemap.h"
-#include "engine/edge_fixup.h"
-#include "engine/job.h"
-#include "engine/lod.h"
+#include "engine/pipeline/bake.h"
+#include "engine/cubemap/cubemap.h"
+#include "engine/filters/edge_fixup.h"
+#include "engine/job/job.h"
+#include "engine/math/lod.h"
 #include "engine/opencl/filters.h"
-#include "engine/phong_bake.h"
-#include "engine/probe.h"
-#include "engine/reference.h"
-#include "engine/seams.h"
+#include "engine/pipeline/phong_bake.h"
+#include "engine/image/probe.h"
+#include "engine/filters/reference.h"
+#include "engine/filters/seams.h"
 
 namespace probebake::bench {
 

@@ -1,4 +1,4 @@
-// probebake_bench --phong PROBE...: the Phong family (engine/phong_bake.h, docs/phong.md).
+// probebake_bench --phong PROBE...: the Phong family (engine/pipeline/phong_bake.h, docs/phong.md).
 //
 // Per probe and source face size S in --phong-faces (default 32,64: the talk's 32x32x6 and
 // 64x64x6 chains, S16-S28), the resolution-matched Phong chain of M = log2 S + 1 levels
@@ -12,11 +12,11 @@
 //     level's error to the bound its bake recorded (error_estimate.bound: the profile's
 //     documented bound, or box / gaussian's PointLightBound of that level; levels whose values a
 //     fix-up changed after filtering are left out, 0 when none is left);
-//   - on level 1 (face S/2): its error, the seam metrics of ibl-math.md 7.4 (seams.h
+//   - on level 1 (face S/2): its error, the seam metrics of docs/formulas.md 7.4 (seams.h
 //     MeasureSeams), S0 and S1 max and RMS, and the ground-truth seam error (seams.h
 //     MeasureSeamsAgainstReference): max relative error of per-face bilinear lookups within 2
 //     texels of an edge and inside;
-//   - after each table, the seam metrics of every level of size >= 2 (ibl-math.md 7.4 asks for
+//   - after each table, the seam metrics of every level of size >= 2 (docs/formulas.md 7.4 asks for
 //     them per level): face, S0 max and RMS, S1 max and RMS.
 // The table of docs/phong.md is this output for tests/data/*.exr:
 //   probebake_bench --skip-startup --phong tests/data/studio.exr tests/data/sunset.exr
@@ -25,7 +25,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/executor.h"
+#include "engine/base/executor.h"
 #include "engine/opencl/runtime.h"
 
 namespace probebake::bench {

@@ -1,8 +1,8 @@
 // probebake_bench PROBE... [options]: bakes each probe at face size 256 with the default profiles
 // (GGX mirror level + levels down to 8, irradiance 32, SH order 3) on OpenCL and prints, per level,
 // wall time against relative RMS error, with two baselines on the same input in the same run:
-//   - the float64 reference (engine/reference.h), evaluated on a sample of output texels (the full
-//     reference at 256 takes minutes) and extrapolated to the whole level for its time;
+//   - the float64 reference (engine/filters/reference.h), evaluated on a sample of output texels
+//     (the full reference at 256 takes minutes) and extrapolated to the whole level for its time;
 //   - Filament's cmgen (Debian libfilament-tools), fed our 256 cube as a cross, its levels read
 //     back and compared with the same reference samples.
 // Relative RMS = sqrt(sum (out - ref)^2 / sum ref^2) over the RGB of the sampled texels.
@@ -24,14 +24,14 @@
 #include <string>
 #include <vector>
 
-#include "engine/bake.h"
-#include "engine/cubemap.h"
-#include "engine/executor.h"
-#include "engine/image.h"
+#include "engine/pipeline/bake.h"
+#include "engine/cubemap/cubemap.h"
+#include "engine/base/executor.h"
+#include "engine/image/image.h"
 #include "engine/opencl/filters.h"
 #include "engine/opencl/runtime.h"
-#include "engine/probe.h"
-#include "engine/reference.h"
+#include "engine/image/probe.h"
+#include "engine/filters/reference.h"
 #include "phong_bench.h"
 
 namespace {

@@ -1,6 +1,6 @@
 # probebake_embed_kernels(TARGET name SOURCES a.cl b.clh ...)
 # Generates a C++ source that holds every kernel file's text and SHA-256, at build time, so the
-# sources stay real .cl files and nothing generated is committed. See server/engine/kernel_sources.h.
+# sources stay real .cl files and nothing generated is committed. See server/engine/opencl/kernel_sources.h.
 function(probebake_embed_kernels)
   cmake_parse_arguments(EK "" "TARGET" "SOURCES" ${ARGN})
   set(out ${CMAKE_CURRENT_BINARY_DIR}/embedded_kernels.cpp)

@@ -19,6 +19,6 @@ else()
   set(table "const KernelSource kSources[] = {\n${entries}};\nconstexpr std::size_t kCount = std::size(kSources);\n")
 endif()
 file(WRITE ${OUT}.tmp
-"// Generated from kernels/*.cl at build time. Do not edit.\n#include \"engine/kernel_sources.h\"\n\n#include <iterator>\n\nnamespace probebake::engine {\nnamespace {\n${table}}  // namespace\n\nstd::span<const KernelSource> EmbeddedKernelSources() { return {kSources, kCount}; }\nstd::string_view EmbeddedKernelSetDigest() { return \"${set_digest}\"; }\n\n}  // namespace probebake::engine\n")
+"// Generated from kernels/*.cl at build time. Do not edit.\n#include \"engine/opencl/kernel_sources.h\"\n\n#include <iterator>\n\nnamespace probebake::engine {\nnamespace {\n${table}}  // namespace\n\nstd::span<const KernelSource> EmbeddedKernelSources() { return {kSources, kCount}; }\nstd::string_view EmbeddedKernelSetDigest() { return \"${set_digest}\"; }\n\n}  // namespace probebake::engine\n")
 file(COPY_FILE ${OUT}.tmp ${OUT} ONLY_IF_DIFFERENT)
 file(REMOVE ${OUT}.tmp)

@@ -3,7 +3,7 @@
 //
 // The host partitions the sphere, per tile, into source texels (near the lobe) and whole nodes of
 // the solid-angle mip pyramid (further away), so every source texel is counted exactly once
-// (server/engine/opencl/gather_plan.h). Weight of a point entry at unit d (reference.h):
+// (server/engine/hierarchy/gather_plan.h). Weight of a point entry at unit d (reference.h):
 //     K = max(0, c) / den^2,  den = alpha^2 + (1 - c) (1 - alpha^2) / 2,  c = r . d
 // (D(h) max(0, r.l) without its constant alpha^2 / pi, which cancels in the ratio; the form of den
 // is (r.h)^2 (alpha^2 - 1) + 1 with (r.h)^2 = (1 + c) / 2). A node stands for the sum over its

@@ -1,5 +1,6 @@
-// Preview renderer, split-sum side (engine/preview.h): a grid of spheres lit by the baked outputs
-// through the runtime shading core, exactly as a shader using client/shaders would light them.
+// Preview renderer, split-sum side (engine/preview/preview.h): a grid of spheres lit by the baked
+// outputs through the runtime shading core, exactly as a shader using client/shaders would light
+// them.
 //
 // Image: cols x rows spheres of S x S pixels; work-item (x, y) is one pixel. Orthographic view
 // along -Z (v = +Z for every pixel): the pixel centre (sx, sy) in [-1, 1]^2 of its sphere (y up)

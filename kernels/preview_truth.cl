@@ -1,5 +1,5 @@
-// Preview renderer, ground-truth side (engine/preview.h): the same sphere grid as preview.cl,
-// each pixel integrated by brute force over every texel j of a source cube (direction l_j at its
+// Preview renderer, ground-truth side (engine/preview/preview.h): the same sphere grid as
+// preview.cl, each pixel integrated by brute force over every texel j of a source cube (direction l_j at its
 // centre, exact solid angle Omega_j, radiance L_j), in double accumulators:
 //
 //   spec  = sum_j L_j f_s(l_j, v) (n.l_j) Omega_j vis(l_j)

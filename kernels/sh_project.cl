@@ -3,7 +3,7 @@
 //
 // One work-item takes `chunk` consecutive texels, 8 at a time in the lanes of a float8, and keeps a
 // Neumaier-compensated sum per coefficient, channel and lane (sums with cancelling signs are where
-// SH accuracy is lost: ibl-math.md 10.7). It writes the 8 lane sums of every coefficient and
+// SH accuracy is lost: docs/formulas.md 10.7). It writes the 8 lane sums of every coefficient and
 // channel; the host adds them over lanes and work-items in double.
 // Basis, as in sh.cpp: Y_lm = f_lm Q_l^|m|(z) {Re (x+iy)^m for m > 0, 1 for m = 0, Im (x+iy)^|m|
 // for m < 0}, with the reduced Legendre recurrence Q_m^m = (2m-1)!!, Q_{m+1}^m = (2m+1) z Q_m^m,

@@ -18,3 +18,4 @@ if(SERVICE_PROTO)
     PLUGIN "protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>"
     IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} PROTOC_OUT_DIR ${GEN_DIR})
 endif()
+add_subdirectory(contract)

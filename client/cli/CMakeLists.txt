@@ -8,18 +8,15 @@ add_executable(probebake
   events.cpp
   interrupt.cpp
   main.cpp
-  output_folder.cpp
   preview.cpp
-  probe_files.cpp
-  sha256.cpp
   validate.cpp)
 # `probebake bake --batch` and `probebake plan` (README, "Batches", "The scene").
 target_sources(probebake PRIVATE batch.cpp plan.cpp)
 target_link_libraries(probebake PRIVATE nlohmann_json::nlohmann_json)
 target_include_directories(probebake PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/..)
 target_compile_options(probebake PRIVATE ${PROBEBAKE_WARNINGS})
-target_link_libraries(probebake PRIVATE probebake_proto gRPC::grpc++
-  OpenSSL::Crypto CLI11::CLI11 Threads::Threads)
+target_link_libraries(probebake PRIVATE probebake_contract probebake_proto gRPC::grpc++
+  CLI11::CLI11 Threads::Threads)
 
 # The CLI runs `probebaked serve` (when no daemon answers) and `probebaked validate` from its own
 # folder: in the build tree that is a link to the daemon.

@@ -4,8 +4,9 @@
 #include <fstream>
 #include <iterator>
 
-#include "cli/output_folder.h"
-#include "cli/sha256.h"
+#include "contract/output_folder.h"
+#include "contract/protocol.h"
+#include "contract/sha256.h"
 
 namespace probebake::cli {
 
@@ -16,7 +17,7 @@ LocalBlob ReadLocalBlob(const std::string& path) {
   blob.path = path;
   blob.bytes.assign(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
   if (in.bad()) throw IoError(path + ": cannot read");
-  blob.digest.set_hash(Sha256Hex(blob.bytes));
+  blob.digest.set_hash(contract::Sha256Hex(blob.bytes));
   blob.digest.set_size_bytes(static_cast<std::int64_t>(blob.bytes.size()));
   return blob;
 }
@@ -29,7 +30,7 @@ grpc::Status UploadBlob(v1::ProbeBake::Stub& stub, const LocalBlob& blob) {
   do {
     v1::UploadBlobRequest chunk;
     if (offset == 0) *chunk.mutable_digest() = blob.digest;
-    const std::size_t n = std::min(kChunkBytes, blob.bytes.size() - offset);
+    const std::size_t n = std::min(contract::kChunkBytes, blob.bytes.size() - offset);
     chunk.set_offset(static_cast<std::int64_t>(offset));
     chunk.set_data(blob.bytes.data() + offset, n);
     offset += n;
@@ -73,7 +74,7 @@ grpc::Status DownloadBlob(v1::ProbeBake::Stub& stub, const v1::Digest& digest,
     reader->Finish();
     throw IoError(path + ": cannot create");
   }
-  Sha256 hash;
+  contract::Sha256 hash;
   std::int64_t received = 0;
   v1::BlobChunk chunk;
   grpc::Status problem = grpc::Status::OK;

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <cstdint>
+#include <stdexcept>
 #include <string>
 #include <vector>
 
@@ -10,8 +11,12 @@
 
 namespace probebake::cli {
 
-// Largest chunk sent or accepted: 1 MiB (gRPC's default message limit is 4 MiB with framing).
-inline constexpr std::size_t kChunkBytes = std::size_t{1} << 20;
+// A local file the CLI cannot read or write (reading a probe: exit kExitBadInput; writing a
+// download: kExitIo).
+class IoError : public std::runtime_error {
+ public:
+  using std::runtime_error::runtime_error;
+};
 
 struct LocalBlob {
   std::string path;

@@ -15,9 +15,10 @@
 #include "cli/blobs.h"
 #include "cli/connection.h"
 #include "cli/events.h"
-#include "cli/exit_codes.h"
-#include "cli/output_folder.h"
-#include "cli/probe_files.h"
+#include "contract/exit_codes.h"
+#include "contract/spec_json.h"
+#include "contract/output_folder.h"
+#include "contract/face_files.h"
 #include "probebake/v1/service.grpc.pb.h"
 
 namespace probebake::cli {
@@ -37,39 +38,11 @@ class StatusError : public std::runtime_error {
   grpc::Status status_;
 };
 
-std::string_view CodeName(grpc::StatusCode code) {
-  switch (code) {
-    case grpc::StatusCode::OK:
-      return "OK";
-    case grpc::StatusCode::CANCELLED:
-      return "CANCELLED";
-    case grpc::StatusCode::INVALID_ARGUMENT:
-      return "INVALID_ARGUMENT";
-    case grpc::StatusCode::DEADLINE_EXCEEDED:
-      return "DEADLINE_EXCEEDED";
-    case grpc::StatusCode::NOT_FOUND:
-      return "NOT_FOUND";
-    case grpc::StatusCode::RESOURCE_EXHAUSTED:
-      return "RESOURCE_EXHAUSTED";
-    case grpc::StatusCode::FAILED_PRECONDITION:
-      return "FAILED_PRECONDITION";
-    case grpc::StatusCode::UNAVAILABLE:
-      return "UNAVAILABLE";
-    case grpc::StatusCode::DATA_LOSS:
-      return "DATA_LOSS";
-    case grpc::StatusCode::INTERNAL:
-      return "INTERNAL";
-    case grpc::StatusCode::UNIMPLEMENTED:
-      return "UNIMPLEMENTED";
-    default:
-      return "UNKNOWN";
-  }
-}
 
 int Report(const grpc::Status& status) {
   std::fprintf(stderr, "probebake: error [%s]: %s\n",
-               std::string(CodeName(status.error_code())).c_str(), status.error_message().c_str());
-  return ExitCodeForStatus(status.error_code());
+               std::string(contract::StatusCodeName(status.error_code())).c_str(), status.error_message().c_str());
+  return contract::ExitCodeForStatus(status.error_code());
 }
 
 std::string ReadText(const std::string& path) {
@@ -80,20 +53,13 @@ std::string ReadText(const std::string& path) {
   return s.str();
 }
 
-// The JSON spec with protobuf's JSON mapping; semantic checks are the server's (or validate's).
+// The JSON spec with protobuf's JSON mapping (contract/spec_json.h); semantic checks are the
+// server's (or validate's).
 grpc::Status ParseSpec(const std::string& path, v1::BakeSpec* spec) {
-  std::string text;
   try {
-    text = ReadText(path);
-  } catch (const IoError& e) {
-    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, e.what());
-  }
-  google::protobuf::util::JsonParseOptions options;
-  options.ignore_unknown_fields = false;
-  const auto s = google::protobuf::util::JsonStringToMessage(text, spec, options);
-  if (!s.ok()) {
-    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT,
-                        path + ": spec: " + std::string(s.message().data(), s.message().size()));
+    *spec = contract::ParseSpecJson(ReadText(path));
+  } catch (const std::runtime_error& e) {  // IoError, contract::BadInputError
+    return grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, path + ": " + e.what());
   }
   return grpc::Status::OK;
 }
@@ -119,7 +85,7 @@ int WriteOutputs(v1::ProbeBake::Stub& stub, const v1::Done& done, const std::str
         grpc::Status(grpc::StatusCode::INTERNAL, "the server's outputs have no manifest.json"));
   }
   try {
-    PublishOutputFolder(out, [&](const std::string& tmp) {
+    contract::PublishOutputFolder(out, [&](const std::string& tmp) {
       for (const v1::OutputFile& f : done.outputs()) {
         const grpc::Status s = DownloadBlob(stub, f.digest(), tmp + "/" + f.path());
         if (!s.ok()) throw StatusError(s);
@@ -127,11 +93,14 @@ int WriteOutputs(v1::ProbeBake::Stub& stub, const v1::Done& done, const std::str
     });
   } catch (const StatusError& e) {
     return Report(e.status());
+  } catch (const contract::OutputFolderError& e) {
+    std::fprintf(stderr, "probebake: error [io]: %s\n", e.what());
+    return contract::kExitIo;
   } catch (const IoError& e) {
     std::fprintf(stderr, "probebake: error [io]: %s\n", e.what());
-    return kExitIo;
+    return contract::kExitIo;
   }
-  return kExitOk;
+  return contract::kExitOk;
 }
 
 std::optional<std::chrono::system_clock::time_point> Deadline(double seconds) {
@@ -154,6 +123,7 @@ void Watch(v1::ProbeBake::Stub& stub, StreamResult& r, EventPrinter& printer,
   auto reader = stub.WatchJob(&context, request);
   StreamResult w = ReadEvents(*reader, printer);
   interrupt.Disarm();
+  r.attachment = AttachmentOf(context);
   r.status = w.status;
   if (w.last_seq > 0) r.last_seq = w.last_seq;
   if (w.done) r.done = w.done;
@@ -180,14 +150,24 @@ int CancelAfterInterrupt(v1::ProbeBake::Stub& stub, const StreamResult& r) {
     context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
     v1::CancelJobRequest request;
     request.set_job_id(r.job_id);
+    request.set_attachment(r.attachment);
     v1::CancelJobResponse response;
     const grpc::Status s = stub.CancelJob(&context, request, &response);
-    std::fprintf(stderr, "probebake: interrupted; %s %s\n", r.job_id.c_str(),
-                 s.ok() ? "cancelled" : ("could not be cancelled: " + s.error_message()).c_str());
+    if (!s.ok()) {
+      std::fprintf(stderr, "probebake: interrupted; %s could not be cancelled: %s\n",
+                   r.job_id.c_str(), s.error_message().c_str());
+    } else if (response.detached()) {
+      std::fprintf(stderr,
+                   "probebake: interrupted; detached from %s, which goes on for the %u other "
+                   "caller(s) waiting for it\n",
+                   r.job_id.c_str(), response.other_callers());
+    } else {
+      std::fprintf(stderr, "probebake: interrupted; %s cancelled\n", r.job_id.c_str());
+    }
   } else {
     std::fprintf(stderr, "probebake: interrupted\n");
   }
-  return kExitCancelled;
+  return contract::kExitCancelled;
 }
 
 // The manifest's warnings (outputs whose measured error is over their bound), on stderr.
@@ -200,25 +180,38 @@ void PrintManifestWarnings(const std::string& manifest_json) {
   }
 }
 
-// The outcome of a finished stream: writes the outputs or reports the failure.
-int Conclude(v1::ProbeBake::Stub& stub, const StreamResult& r, const CommonOptions& common,
-             const std::string& out) {
+// A failure, reported on stderr.
+BakeOutcome Failed(const grpc::Status& s) {
+  BakeOutcome outcome;
+  outcome.code_name = std::string(contract::StatusCodeName(s.error_code()));
+  outcome.message = s.error_message();
+  outcome.exit_code = Report(s);
+  return outcome;
+}
+
+// The end of every bake and fetch: the outputs of a finished stream downloaded into `out` and the
+// manifest's warnings printed, or the failure reported.
+BakeOutcome Finish(v1::ProbeBake::Stub& stub, const StreamResult& r, const std::string& out) {
   if (r.done && r.status.ok()) {
-    const int rc = WriteOutputs(stub, *r.done, out);
-    if (rc == kExitOk) PrintManifestWarnings(r.done->manifest_json());
-    if (rc == kExitOk && !common.json) {
-      std::printf("%s/manifest.json\n", fs::absolute(out).lexically_normal().string().c_str());
+    BakeOutcome outcome;
+    outcome.key = r.done->key();
+    outcome.cache_hit = r.done->cache_hit();
+    outcome.exit_code = WriteOutputs(stub, *r.done, out);
+    if (outcome.exit_code == contract::kExitOk) {
+      PrintManifestWarnings(r.done->manifest_json());
+    } else {
+      outcome.code_name = "io";
+      outcome.message = out + ": the outputs could not be written";
     }
-    return rc;
+    return outcome;
   }
   if (r.failed) {
-    return Report(
-        grpc::Status(static_cast<grpc::StatusCode>(r.failed->code()), r.failed->message()));
+    return Failed(grpc::Status(static_cast<grpc::StatusCode>(r.failed->code()), r.failed->message()));
   }
   if (r.status.ok()) {
-    return Report(grpc::Status(grpc::StatusCode::INTERNAL, "the stream ended without a result"));
+    return Failed(grpc::Status(grpc::StatusCode::INTERNAL, "the stream ended without a result"));
   }
-  return Report(r.status);
+  return Failed(r.status);
 }
 
 }  // namespace
@@ -227,7 +220,7 @@ int RunBake(const CommonOptions& common, const BakeOptions& options, InterruptWa
   v1::BakeSpec spec;
   if (grpc::Status s = ParseSpec(options.spec, &spec); !s.ok()) return Report(s);
   const BakeOutcome outcome = BakeWithSpec(common, options, spec, interrupt);
-  if (outcome.exit_code == kExitOk && !common.json) {
+  if (outcome.exit_code == contract::kExitOk && !common.json) {
     std::printf("%s/manifest.json\n", fs::absolute(options.out).lexically_normal().string().c_str());
   }
   return outcome.exit_code;
@@ -236,24 +229,25 @@ int RunBake(const CommonOptions& common, const BakeOptions& options, InterruptWa
 BakeOutcome BakeWithSpec(const CommonOptions& common, const BakeOptions& options,
                          const v1::BakeSpec& spec, InterruptWatcher& interrupt) {
   BakeOutcome outcome;
-  const auto fail = [&outcome](const grpc::Status& s) {
-    outcome.code_name = std::string(CodeName(s.error_code()));
-    outcome.message = s.error_message();
-    outcome.exit_code = Report(s);
-    return outcome;
-  };
+
   v1::BakeRequest request;
   *request.mutable_spec() = spec;
+  request.set_skip_cache(options.no_cache);
   std::vector<LocalBlob> blobs;
   try {
-    CheckOutputFolder(options.out);
-    for (const std::string& f : ProbeFiles(options.probe)) blobs.push_back(ReadLocalBlob(f));
-  } catch (const IoError& e) {
+    contract::CheckOutputFolder(options.out);
+  } catch (const contract::OutputFolderError& e) {
     std::fprintf(stderr, "probebake: error [io]: %s\n", e.what());
     outcome.code_name = "io";
     outcome.message = e.what();
-    outcome.exit_code = fs::exists(options.probe) ? kExitIo : kExitBadInput;
+    outcome.exit_code = contract::kExitIo;
     return outcome;
+  }
+  // A probe that is missing, unreadable or an incomplete folder of faces is bad input.
+  try {
+    for (const std::string& f : contract::ProbeFiles(options.probe)) blobs.push_back(ReadLocalBlob(f));
+  } catch (const std::runtime_error& e) {
+    return Failed(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, e.what()));
   }
   if (blobs.size() == 1) {
     *request.mutable_probe() = blobs[0].digest;
@@ -267,7 +261,7 @@ BakeOutcome BakeWithSpec(const CommonOptions& common, const BakeOptions& options
   try {
     channel = Connect(ResolveServer(common.server), !common.quiet && !common.json);
   } catch (const ConnectError& e) {
-    return fail(grpc::Status(grpc::StatusCode::UNAVAILABLE, e.what()));
+    return Failed(grpc::Status(grpc::StatusCode::UNAVAILABLE, e.what()));
   }
   auto stub = v1::ProbeBake::NewStub(channel);
   EventPrinter printer(EventPrinter::ChooseMode(common.json, common.quiet));
@@ -275,13 +269,14 @@ BakeOutcome BakeWithSpec(const CommonOptions& common, const BakeOptions& options
   StreamResult r;
   for (int attempt = 0; attempt < 2; ++attempt) {
     // Upload what the server lacks; a blob evicted between upload and Bake is sent again once.
-    if (grpc::Status s = UploadMissing(*stub, pointers, nullptr); !s.ok()) return fail(s);
+    if (grpc::Status s = UploadMissing(*stub, pointers, nullptr); !s.ok()) return Failed(s);
     grpc::ClientContext context;
     if (deadline) context.set_deadline(*deadline);
     interrupt.Arm([&context] { context.TryCancel(); });
     auto reader = stub->Bake(&context, request);
     r = ReadEvents(*reader, printer);
     interrupt.Disarm();
+    r.attachment = AttachmentOf(context);
     if (!(r.status.error_code() == grpc::StatusCode::FAILED_PRECONDITION && r.job_id.empty()))
       break;
   }
@@ -292,37 +287,23 @@ BakeOutcome BakeWithSpec(const CommonOptions& common, const BakeOptions& options
     outcome.exit_code = CancelAfterInterrupt(*stub, r);
     return outcome;
   }
-  if (r.done && r.status.ok()) {
-    outcome.key = r.done->key();
-    outcome.cache_hit = r.done->cache_hit();
-    outcome.exit_code = WriteOutputs(*stub, *r.done, options.out);
-    if (outcome.exit_code != kExitOk) {
-      outcome.code_name = "io";
-      outcome.message = options.out + ": the outputs could not be written";
-    }
-    return outcome;
-  }
-  if (r.failed) {
-    return fail(grpc::Status(static_cast<grpc::StatusCode>(r.failed->code()), r.failed->message()));
-  }
-  if (r.status.ok()) return fail(grpc::Status(grpc::StatusCode::INTERNAL, "the stream ended without a result"));
-  return fail(r.status);
+  return Finish(*stub, r, options.out);
 }
 
 int RunFetch(const CommonOptions& common, const std::string& job_id, const std::string& out,
              InterruptWatcher& interrupt) {
   try {
-    CheckOutputFolder(out);
-  } catch (const IoError& e) {
+    contract::CheckOutputFolder(out);
+  } catch (const contract::OutputFolderError& e) {
     std::fprintf(stderr, "probebake: error [io]: %s\n", e.what());
-    return kExitIo;
+    return contract::kExitIo;
   }
   std::shared_ptr<grpc::Channel> channel;
   try {
     channel = Connect(ResolveServer(common.server), false);
   } catch (const ConnectError& e) {
     std::fprintf(stderr, "probebake: error [UNAVAILABLE]: %s\n", e.what());
-    return kExitUnavailable;
+    return contract::kExitUnavailable;
   }
   auto stub = v1::ProbeBake::NewStub(channel);
   EventPrinter printer(EventPrinter::ChooseMode(common.json, common.quiet));
@@ -332,9 +313,13 @@ int RunFetch(const CommonOptions& common, const std::string& job_id, const std::
   ReattachIfLost(*stub, r, printer, std::nullopt, interrupt);
   if (interrupt.interrupted()) {
     std::fprintf(stderr, "probebake: interrupted (the job keeps running)\n");
-    return kExitCancelled;
+    return contract::kExitCancelled;
   }
-  return Conclude(*stub, r, common, out);
+  const BakeOutcome outcome = Finish(*stub, r, out);
+  if (outcome.exit_code == contract::kExitOk && !common.json) {
+    std::printf("%s/manifest.json\n", fs::absolute(out).lexically_normal().string().c_str());
+  }
+  return outcome.exit_code;
 }
 
 namespace {
@@ -346,7 +331,7 @@ int Unary(const CommonOptions& common, Call&& call) {
     channel = Connect(ResolveServer(common.server), false);
   } catch (const ConnectError& e) {
     std::fprintf(stderr, "probebake: error [UNAVAILABLE]: %s\n", e.what());
-    return kExitUnavailable;
+    return contract::kExitUnavailable;
   }
   auto stub = v1::ProbeBake::NewStub(channel);
   grpc::ClientContext context;
@@ -385,7 +370,7 @@ int RunStatus(const CommonOptions& common, const std::string& job_id) {
         std::printf("%s: %u running, %u queued, %s\n", info.version().c_str(), info.running_jobs(),
                     info.queued_jobs(), info.accepting_jobs() ? "accepting jobs" : "shutting down");
       }
-      return static_cast<int>(kExitOk);
+      return static_cast<int>(contract::kExitOk);
     }
     v1::GetJobRequest request;
     request.set_job_id(job_id);
@@ -396,7 +381,7 @@ int RunStatus(const CommonOptions& common, const std::string& job_id) {
     } else {
       PrintJob(status);
     }
-    return static_cast<int>(kExitOk);
+    return static_cast<int>(contract::kExitOk);
   });
 }
 
@@ -409,12 +394,17 @@ int RunCancel(const CommonOptions& common, const std::string& job_id) {
     if (common.json) {
       std::printf("%s\n", ToJsonLine(response).c_str());
     } else {
-      std::printf("%s %s\n", job_id.c_str(),
-                  response.state() == v1::JOB_STATE_RUNNING     ? "stopping at its next dispatch"
-                  : response.state() == v1::JOB_STATE_SUCCEEDED ? "had already succeeded"
-                                                                : "cancelled");
+      if (response.detached()) {
+        std::printf("%s not cancelled: %u caller(s) still wait for it\n", job_id.c_str(),
+                    response.other_callers());
+      } else {
+        std::printf("%s %s\n", job_id.c_str(),
+                    response.state() == v1::JOB_STATE_RUNNING     ? "stopping at its next dispatch"
+                    : response.state() == v1::JOB_STATE_SUCCEEDED ? "had already succeeded"
+                                                                  : "cancelled");
+      }
     }
-    return static_cast<int>(kExitOk);
+    return static_cast<int>(contract::kExitOk);
   });
 }
 
@@ -425,7 +415,7 @@ int RunInfo(const CommonOptions& common) {
       return Report(s);
     if (common.json) {
       std::printf("%s\n", ToJsonLine(info).c_str());
-      return static_cast<int>(kExitOk);
+      return static_cast<int>(contract::kExitOk);
     }
     std::string profiles;
     for (const std::string& p : info.profiles()) profiles += (profiles.empty() ? "" : ", ") + p;
@@ -441,7 +431,7 @@ int RunInfo(const CommonOptions& common) {
         static_cast<long long>(l.max_blob_bytes()), static_cast<long long>(l.max_chunk_bytes()),
         static_cast<long long>(l.max_pixels()), info.running_jobs(), info.queued_jobs(),
         info.accepting_jobs() ? "accepting jobs" : "shutting down");
-    return static_cast<int>(kExitOk);
+    return static_cast<int>(contract::kExitOk);
   });
 }
 

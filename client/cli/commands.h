@@ -20,6 +20,7 @@ struct BakeOptions {
   std::string spec;
   std::string out;
   double timeout_seconds = 0;  // 0 = no deadline
+  bool no_cache = false;       // bake even if cached, store nothing (BakeRequest.skip_cache)
 };
 
 int RunBake(const CommonOptions& common, const BakeOptions& options, InterruptWatcher& interrupt);

@@ -15,7 +15,8 @@
 #include <thread>
 #include <vector>
 
-#include "cli/exit_codes.h"
+#include "contract/exit_codes.h"
+#include "contract/user_paths.h"
 #include "probebake/v1/service.grpc.pb.h"
 
 namespace probebake::cli {
@@ -27,28 +28,15 @@ ServerTarget ResolveServer(const std::string& flag) {
   if (address.empty()) {
     if (const char* env = std::getenv("PROBEBAKE_SERVER"); env && *env) address = env;
   }
-  if (address.empty()) return {"unix:" + LocalSocketPath(), true};
+  if (address.empty()) {
+    try {
+      return {"unix:" + contract::LocalSocketPath(), true};
+    } catch (const contract::LocalSocketError& e) {
+      throw ConnectError(e.what());
+    }
+  }
   if (address.front() == '/') address = "unix:" + address;
   return {address, false};
-}
-
-std::string LocalSocketPath() {
-  std::string dir;
-  if (const char* xdg = std::getenv("XDG_RUNTIME_DIR"); xdg && *xdg) {
-    dir = std::string(xdg) + "/probebake";
-  } else {
-    dir = "/tmp/probebake-" + std::to_string(::getuid());
-  }
-  if (::mkdir(dir.c_str(), 0700) != 0 && errno != EEXIST) {
-    throw ConnectError(dir + ": cannot create: " + std::strerror(errno));
-  }
-  struct stat st {};
-  if (::lstat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode))
-    throw ConnectError(dir + ": not a folder");
-  if (st.st_uid != ::getuid() || (st.st_mode & 077) != 0) {
-    throw ConnectError(dir + ": belongs to another user or is open to others; refusing to use it");
-  }
-  return dir + "/probebaked.sock";
 }
 
 namespace {
@@ -73,13 +61,24 @@ grpc::Status Ping(const std::shared_ptr<grpc::Channel>& channel,
   return stub->ServerInfo(&context, request, &response);
 }
 
-// Starts `probebaked serve` on the socket in its own session, logging to a file beside the socket.
+// Starts `probebaked serve` on the socket in its own session, logging to a file beside the socket,
+// with the user's result cache (contract::DefaultCacheDir(), capped at kLocalCacheMaxBytes) so a
+// rebake that changed nothing is a lookup.
 pid_t StartDaemon(const std::string& socket_path, const std::string& log_path) {
   const std::string binary = FindDaemonBinary();
   std::string idle = "300";
   if (const char* env = std::getenv("PROBEBAKE_IDLE_EXIT_SECONDS"); env && *env) idle = env;
-  std::vector<std::string> args = {
-      binary, "serve", "--listen", "unix:" + socket_path, "--idle-exit-seconds", idle};
+  std::vector<std::string> args = {binary,
+                                   "serve",
+                                   "--listen",
+                                   "unix:" + socket_path,
+                                   "--idle-exit-seconds",
+                                   idle,
+                                   "--cache",
+                                   contract::DefaultCacheDir(),
+                                   "--cache-max-bytes",
+                                   std::to_string(kLocalCacheMaxBytes),
+                                   "--cache-optional"};
   const pid_t pid = ::fork();
   if (pid < 0)
     throw ConnectError(std::string("cannot start probebaked: fork: ") + std::strerror(errno));
@@ -136,7 +135,7 @@ int ExecDaemon(const std::vector<std::string>& args) {
     binary = FindDaemonBinary();
   } catch (const ConnectError& e) {
     std::fprintf(stderr, "probebake: error: %s\n", e.what());
-    return kExitInternal;
+    return contract::kExitInternal;
   }
   std::vector<std::string> all = {binary};
   all.insert(all.end(), args.begin(), args.end());
@@ -150,7 +149,7 @@ int ExecDaemon(const std::vector<std::string>& args) {
   ::execv(binary.c_str(), argv.data());
   std::fprintf(stderr, "probebake: error: cannot run %s: %s\n", binary.c_str(),
                std::strerror(errno));
-  return kExitInternal;
+  return contract::kExitInternal;
 }
 
 std::shared_ptr<grpc::Channel> Connect(const ServerTarget& target, bool verbose) {

@@ -5,6 +5,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <cstdint>
 #include <memory>
 #include <stdexcept>
 #include <string>
@@ -12,7 +13,10 @@
 
 namespace probebake::cli {
 
-// No server could be reached (exit code kExitUnavailable).
+// The byte cap of the result cache of the daemon `probebake` starts itself (README, "Cache").
+inline constexpr std::int64_t kLocalCacheMaxBytes = std::int64_t{4} << 30;
+
+// No server could be reached (exit code contract::kExitUnavailable).
 class ConnectError : public std::runtime_error {
  public:
   using std::runtime_error::runtime_error;
@@ -25,11 +29,6 @@ struct ServerTarget {
 
 // `flag` is the --server value ("" if not given). A path starting with '/' means a unix socket.
 ServerTarget ResolveServer(const std::string& flag);
-
-// The per-user socket $XDG_RUNTIME_DIR/probebake/probebaked.sock, else
-// /tmp/probebake-$UID/probebaked.sock (the same path probebaked serve uses by default). Creates
-// the folder with mode 0700 and refuses one that is another user's or open to others.
-std::string LocalSocketPath();
 
 // The probebaked binary: $PROBEBAKED, else next to this program, else on PATH. Throws ConnectError.
 std::string FindDaemonBinary();

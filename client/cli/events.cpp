@@ -4,6 +4,9 @@
 #include <unistd.h>
 
 #include <cstdio>
+#include <cstdlib>
+
+#include "contract/protocol.h"
 
 namespace probebake::cli {
 
@@ -86,6 +89,14 @@ void EventPrinter::Print(const v1::BakeEvent& e) {
 void EventPrinter::Close() {
   if (bar_open_) std::fputc('\n', stderr);
   bar_open_ = false;
+}
+
+std::uint64_t AttachmentOf(const grpc::ClientContext& context) {
+  const auto& md = context.GetServerInitialMetadata();
+  const auto it = md.find(
+      grpc::string_ref(contract::kAttachmentMetadata.data(), contract::kAttachmentMetadata.size()));
+  if (it == md.end()) return 0;
+  return std::strtoull(std::string(it->second.data(), it->second.size()).c_str(), nullptr, 10);
 }
 
 StreamResult ReadEvents(grpc::ClientReaderInterface<v1::BakeEvent>& reader, EventPrinter& printer) {

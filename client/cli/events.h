@@ -4,6 +4,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <cstdint>
 #include <optional>
 #include <string>
 
@@ -38,7 +39,11 @@ struct StreamResult {
   std::uint32_t last_seq = 0;
   std::optional<v1::Done> done;
   std::optional<v1::Failed> failed;
+  std::uint64_t attachment = 0;  // the stream's attachment id (CancelJobRequest.attachment)
 };
+
+// The attachment id of a stream whose first message has arrived (0 if the server sent none).
+std::uint64_t AttachmentOf(const grpc::ClientContext& context);
 
 // Reads the stream to its end, printing each event.
 StreamResult ReadEvents(grpc::ClientReaderInterface<v1::BakeEvent>& reader, EventPrinter& printer);

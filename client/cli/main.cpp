@@ -5,7 +5,7 @@
 #include "cli/preview.h"
 #include "cli/batch.h"
 #include "cli/commands.h"
-#include "cli/exit_codes.h"
+#include "contract/exit_codes.h"
 #include "cli/interrupt.h"
 
 int main(int argc, char** argv) {
@@ -17,7 +17,8 @@ int main(int argc, char** argv) {
       "probebake: bake image-based lighting through probebaked.\n"
       "Server: --server ADDR, else $PROBEBAKE_SERVER, else a per-user local daemon (started if\n"
       "needed). Exit codes: 0 ok, 1 internal, 2 usage, 3 bad input, 4 unavailable, 5 cancelled or\n"
-      "deadline, 6 resource exhausted (queue full, limits), 7 local I/O."};
+      "deadline, 6 resource exhausted (queue full, limits), 7 local I/O, 8 a batch\n"
+      "in which some probes failed."};
   app.require_subcommand(1);
 
   CommonOptions common;
@@ -38,6 +39,8 @@ int main(int argc, char** argv) {
   bake_cmd->add_option("--timeout", bake.timeout_seconds,
                        "Deadline of the job in seconds (0 = none)");
   bake_cmd->add_flag("--quiet", common.quiet, "No progress on stderr");
+  bake_cmd->add_flag("--no-cache", bake.no_cache,
+                     "Bake even if the server has the result cached, and do not cache it");
   add_common(bake_cmd);
 
   BakeOptions preview;  // cli/preview.h
@@ -91,20 +94,20 @@ int main(int argc, char** argv) {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
-    return rc == 0 ? 0 : kExitUsage;
+    return rc == 0 ? 0 : probebake::contract::kExitUsage;
   }
   try {
     if (*bake_cmd && !batch_file.empty()) {
       if (!bake.probe.empty() || !bake.spec.empty()) {
         std::fprintf(stderr, "probebake bake: --batch names the probes and the spec; give neither "
                              "PROBE nor --spec with it\n");
-        return kExitUsage;
+        return probebake::contract::kExitUsage;
       }
-      return RunBatch(common, batch_file, bake.out, bake.timeout_seconds, interrupt);
+      return RunBatch(common, batch_file, bake, interrupt);
     }
     if (*bake_cmd && (bake.probe.empty() || bake.spec.empty())) {
       std::fprintf(stderr, "probebake bake: PROBE and --spec are required (or --batch)\n");
-      return kExitUsage;
+      return probebake::contract::kExitUsage;
     }
     if (*plan_cmd) return RunPlan(common, plan_spec, plan_probe);
     if (*bake_cmd) return RunBake(common, bake, interrupt);
@@ -116,7 +119,7 @@ int main(int argc, char** argv) {
     if (*validate_cmd) return RunValidate(common, validate_probe, validate_spec);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "probebake: internal error: %s\n", e.what());
-    return kExitInternal;
+    return probebake::contract::kExitInternal;
   }
-  return kExitUsage;
+  return probebake::contract::kExitUsage;
 }

@@ -7,8 +7,8 @@
 #include <system_error>
 
 #include "cache/disk_blob_store.h"
-#include "engine/digest.h"
-#include "engine/errors.h"
+#include "engine/base/digest.h"
+#include "engine/base/errors.h"
 
 namespace probebake::cache {
 

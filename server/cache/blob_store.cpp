@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "engine/digest.h"
+#include "engine/base/digest.h"
 
 namespace probebake::cache {
 

@@ -46,4 +46,11 @@ class BlobStore {
   virtual bool Remove(const BlobDigest& digest) = 0;
 };
 
+// One output file of a cached result: its name in the output folder and its blob.
+struct CachedFile {
+  std::string path;
+  BlobDigest digest;
+  BlobBytes bytes;
+};
+
 }  // namespace probebake::cache

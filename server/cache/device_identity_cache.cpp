@@ -12,9 +12,9 @@
 #include <vector>
 
 #include "cache/disk_blob_store.h"
-#include "engine/digest.h"
-#include "engine/kernel_sources.h"
+#include "engine/base/digest.h"
 #include "engine/opencl/cl_api.h"
+#include "engine/opencl/kernel_sources.h"
 
 extern char** environ;
 

@@ -29,8 +29,8 @@
 #include <optional>
 #include <string>
 
-#include "engine/bake.h"
 #include "engine/opencl/runtime.h"
+#include "engine/pipeline/bake.h"
 
 namespace probebake::cache {
 

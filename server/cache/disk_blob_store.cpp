@@ -11,7 +11,7 @@
 #include <system_error>
 #include <utility>
 
-#include "engine/errors.h"
+#include "engine/base/errors.h"
 
 namespace probebake::cache {
 

@@ -1,6 +1,6 @@
 #include "cache/memory_blob_store.h"
 
-#include "engine/errors.h"
+#include "engine/base/errors.h"
 
 namespace probebake::cache {
 

@@ -6,7 +6,7 @@
 #include <charconv>
 #include <memory>
 
-#include "engine/errors.h"
+#include "engine/base/errors.h"
 
 namespace probebake::cache {
 

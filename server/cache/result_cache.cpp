@@ -11,7 +11,8 @@
 #include <iterator>
 
 #include "cache/tiered_cache.h"
-#include "engine/errors.h"
+#include "contract/user_paths.h"
+#include "engine/base/errors.h"
 
 namespace probebake::cache {
 
@@ -158,10 +159,6 @@ std::map<std::string, std::uint64_t> TotalCounts(const std::string& dir) {
   return ReadCounts(dir + "/counters.txt");
 }
 
-std::string DefaultCacheDir() {
-  if (const char* x = std::getenv("XDG_CACHE_HOME"); x && *x) return std::string(x) + "/probebake";
-  if (const char* h = std::getenv("HOME"); h && *h) return std::string(h) + "/.cache/probebake";
-  return "/tmp/probebake-cache";
-}
+std::string DefaultCacheDir() { return contract::DefaultCacheDir(); }
 
 }  // namespace probebake::cache

@@ -23,12 +23,6 @@ namespace probebake::cache {
 
 class SharedTier;  // cache/tiered_cache.h
 
-struct CachedFile {
-  std::string path;
-  BlobDigest digest;
-  BlobBytes bytes;
-};
-
 // The regular files of an output folder as blobs, sorted by name (what Store takes). Throws
 // EngineError(kIo) for a file it cannot read back.
 std::vector<CachedFile> ReadOutputFolder(const std::string& dir);

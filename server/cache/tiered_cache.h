@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "cache/result_cache.h"
+#include "cache/blob_store.h"
 
 namespace probebake::cache {
 

@@ -3,8 +3,8 @@
 // in once.
 #pragma once
 
-#include "engine/bake.h"
-#include "engine/executor.h"
+#include "engine/base/executor.h"
+#include "engine/pipeline/bake.h"
 
 namespace probebake::service {
 

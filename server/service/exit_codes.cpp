@@ -8,7 +8,8 @@ ExitCode ExitCodeFor(engine::ErrorCode code) {
     case ErrorCode::kInvalidSpec:
     case ErrorCode::kUnsupportedFormat:
     case ErrorCode::kMalformedInput:
-    case ErrorCode::kBadTexels: return kExitBadInput;
+    case ErrorCode::kBadTexels:
+    case ErrorCode::kUnreadableInput: return kExitBadInput;
     case ErrorCode::kLimitExceeded: return kExitExhausted;
     case ErrorCode::kIo: return kExitIo;
     case ErrorCode::kCancelled:

@@ -6,8 +6,9 @@
 #include <mutex>
 #include <optional>
 
-#include "engine/digest.h"
-#include "engine/errors.h"
+#include "contract/protocol.h"
+#include "engine/base/digest.h"
+#include "engine/base/errors.h"
 #include "service/spec_convert.h"
 #include "service/status.h"
 
@@ -184,9 +185,21 @@ class BlobReactor final : public grpc::ServerWriteReactor<v1::BlobChunk> {
 // not sent (superseded progress is skipped for a slow reader).
 class EventReactor final : public grpc::ServerWriteReactor<v1::BakeEvent> {
  public:
-  EventReactor(std::shared_ptr<Job> job, std::uint32_t after_seq)
+  // The stream's subscription is its attachment: the caller names it in CancelJob (its initial
+  // metadata "probebake-attachment" carries the id, added before anything can be written).
+  // `submitted`: the stream of a Bake call, whose caller Scheduler::Submit counted as pending
+  // until this stream is subscribed.
+  EventReactor(grpc::CallbackServerContext* context, std::shared_ptr<Job> job,
+               std::uint32_t after_seq, bool submitted)
       : job_(std::move(job)), last_seq_(after_seq) {
     subscription_ = job_->Subscribe([this] { Wake(); });
+    if (submitted) job_->CallerSubscribed();
+    context->AddInitialMetadata(std::string(contract::kAttachmentMetadata),
+                                std::to_string(subscription_));
+    {
+      std::lock_guard lock(mutex_);
+      started_ = true;
+    }
     Wake();
   }
 
@@ -220,7 +233,7 @@ class EventReactor final : public grpc::ServerWriteReactor<v1::BakeEvent> {
  private:
   void Wake() {
     std::lock_guard lock(mutex_);
-    if (!writing_) PumpLocked();
+    if (started_ && !writing_) PumpLocked();
   }
 
   void PumpLocked() {
@@ -244,6 +257,7 @@ class EventReactor final : public grpc::ServerWriteReactor<v1::BakeEvent> {
   std::mutex mutex_;
   std::uint32_t last_seq_;
   v1::BakeEvent current_;
+  bool started_ = false;  // the initial metadata is set: events may be written
   bool writing_ = false;
   bool cancelled_ = false;
   bool finished_ = false;
@@ -373,15 +387,10 @@ grpc::Status ProbeBakeService::PrepareJob(const v1::BakeRequest& request, JobInp
   } catch (const engine::EngineError& e) {
     return ToGrpcStatus(e);
   }
-  if (!one && input->job.input.layout != engine::Layout::kAuto &&
-      input->job.input.layout != engine::Layout::kFaces) {
-    return Status(StatusCode::INVALID_ARGUMENT,
-                  "input.layout: \"" + std::string(engine::LayoutName(input->job.input.layout)) +
-                      "\" needs one probe file, but the request gives six faces");
-  }
-  if (one && input->job.input.layout == engine::Layout::kFaces) {
-    return Status(StatusCode::INVALID_ARGUMENT,
-                  "input.layout: \"faces\" needs six face files, but the request gives one probe");
+  try {
+    engine::ResolveProbeLayout(input->job.input, one ? 1 : 6, "the request's probe");
+  } catch (const engine::EngineError& e) {
+    return ToGrpcStatus(e);
   }
   for (const auto& [field, d] : digests) {
     cache::BlobBytes bytes = store_.Get(FromProto(*d));
@@ -390,8 +399,10 @@ grpc::Status ProbeBakeService::PrepareJob(const v1::BakeRequest& request, JobInp
                     field + ": " + FromProto(*d).ToString() +
                         " is not on the server; upload it first (FindMissingBlobs, UploadBlob)");
     }
-    input->files.push_back(std::move(bytes));
+    // The digest was verified when the blob was stored: the bake keys and loads with it.
+    input->files.push_back(engine::ProbeFile{std::move(bytes), d->hash()});
   }
+  input->skip_cache = request.skip_cache();
   input->probe_name = request.probe_name().empty() ? FromProto(*digests[0].second).ToString()
                                                    : request.probe_name();
   return Status::OK;
@@ -411,18 +422,18 @@ grpc::ServerWriteReactor<v1::BakeEvent>* ProbeBakeService::Bake(
   }
   std::shared_ptr<Job> job = scheduler_.Submit(std::move(input), SteadyDeadline(*context), &status);
   if (!job) return new RefusedWriter<v1::BakeEvent>(status);
-  return new EventReactor(std::move(job), 0);
+  return new EventReactor(context, std::move(job), 0, /*submitted=*/true);
 }
 
 grpc::ServerWriteReactor<v1::BakeEvent>* ProbeBakeService::WatchJob(
-    grpc::CallbackServerContext*, const v1::WatchJobRequest* request) {
+    grpc::CallbackServerContext* context, const v1::WatchJobRequest* request) {
   activity_.Touch();
   std::shared_ptr<Job> job = scheduler_.Find(request->job_id());
   if (!job) {
     return new RefusedWriter<v1::BakeEvent>(Status(
         StatusCode::NOT_FOUND, "job_id: no job \"" + request->job_id().substr(0, 64) + "\""));
   }
-  return new EventReactor(std::move(job), request->after_seq());
+  return new EventReactor(context, std::move(job), request->after_seq(), /*submitted=*/false);
 }
 
 grpc::ServerUnaryReactor* ProbeBakeService::CancelJob(grpc::CallbackServerContext* context,
@@ -430,14 +441,22 @@ grpc::ServerUnaryReactor* ProbeBakeService::CancelJob(grpc::CallbackServerContex
                                                       v1::CancelJobResponse* response) {
   activity_.Touch();
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  std::shared_ptr<Job> job = scheduler_.Cancel(request->job_id());
+  std::size_t others = 0;
+  std::shared_ptr<Job> job = scheduler_.Cancel(request->job_id(), request->attachment(), &others);
   if (!job) {
     reactor->Finish(Status(StatusCode::NOT_FOUND,
                            "job_id: no job \"" + request->job_id().substr(0, 64) + "\""));
     return reactor;
   }
-  logger_.Info("job cancel requested", {{"job", job->id()}});
+  if (others > 0) {
+    logger_.Info("caller detached; the job goes on for the others",
+                 {{"job", job->id()}, {"other_callers", others}});
+  } else {
+    logger_.Info("job cancel requested", {{"job", job->id()}});
+  }
   response->set_state(job->state());
+  response->set_detached(others > 0);
+  response->set_other_callers(static_cast<std::uint32_t>(others));
   reactor->Finish(Status::OK);
   return reactor;
 }

@@ -8,7 +8,8 @@
 #include <vector>
 
 #include "cache/blob_store.h"
-#include "engine/image.h"
+#include "contract/protocol.h"
+#include "engine/image/image.h"
 #include "probebake/v1/service.grpc.pb.h"
 #include "service/activity.h"
 #include "service/logger.h"
@@ -17,9 +18,8 @@
 
 namespace probebake::service {
 
-// Largest chunk of UploadBlob and GetBlob: 1 MiB, well under gRPC's default 4 MiB message limit
-// with framing.
-inline constexpr std::int64_t kMaxChunkBytes = std::int64_t{1} << 20;
+// Largest chunk of UploadBlob and GetBlob (contract/protocol.h).
+inline constexpr auto kMaxChunkBytes = static_cast<std::int64_t>(contract::kChunkBytes);
 // Most digests one FindMissingBlobs may ask about.
 inline constexpr int kMaxFindMissing = 1000;
 

@@ -1,5 +1,7 @@
 #include "service/job.h"
 
+#include <algorithm>
+
 #include "service/status.h"
 
 namespace probebake::service {
@@ -128,6 +130,12 @@ std::uint64_t Job::Subscribe(std::function<void()> on_event) {
   const std::uint64_t id = next_subscription_++;
   subscribers_.emplace(id, std::move(on_event));
   return id;
+}
+
+std::size_t Job::SubscribersExcept(std::uint64_t except) {
+  std::lock_guard lock(subscribers_mutex_);
+  return subscribers_.size() - subscribers_.count(except) +
+         static_cast<std::size_t>(std::max(0, pending_callers_.load()));
 }
 
 void Job::Unsubscribe(std::uint64_t subscription) {

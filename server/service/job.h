@@ -17,7 +17,8 @@
 #include <vector>
 
 #include "cache/blob_store.h"
-#include "engine/job.h"
+#include "engine/image/probe.h"
+#include "engine/job/job.h"
 #include "probebake/v1/service.pb.h"
 
 namespace probebake::service {
@@ -30,10 +31,12 @@ enum class CancelReason { kNone, kClient, kShutdown };
 // submission to the end of the job so that evicting a blob cannot fail a queued job.
 struct JobInput {
   engine::Job job;
-  std::vector<cache::BlobBytes> files;
+  std::vector<engine::ProbeFile> files;  // one file or six faces, with their verified digests
   std::string probe_name;
-  // The result key (cache/cache_key.h), set by the scheduler: identical keys share one job.
+  // The result key (cache/cached_bake.h BakeKey), set by the scheduler: identical keys share
+  // one job, unless skip_cache.
   std::string key;
+  bool skip_cache = false;  // neither look up nor store the result; join no other job
 };
 
 class Job {
@@ -82,6 +85,13 @@ class Job {
   // the callback is not running and will not be called again.
   std::uint64_t Subscribe(std::function<void()> on_event);
   void Unsubscribe(std::uint64_t subscription);
+  // Callers of this job: its subscribed event streams, not counting `except` (a subscription
+  // id, or 0), and the submissions whose stream is not subscribed yet.
+  std::size_t SubscribersExcept(std::uint64_t except);
+  // A Bake submission joined this job (Scheduler::Submit); CallerSubscribed() once its event
+  // stream has subscribed.
+  void AddPendingCaller() { pending_callers_.fetch_add(1); }
+  void CallerSubscribed() { pending_callers_.fetch_sub(1); }
 
   // The first reason given wins. The bake notices at its next JobControl::Check().
   void RequestCancel(CancelReason reason);
@@ -107,6 +117,7 @@ class Job {
 
   std::mutex subscribers_mutex_;  // held while callbacks run
   std::map<std::uint64_t, std::function<void()>> subscribers_;
+  std::atomic<int> pending_callers_{0};
   std::uint64_t next_subscription_ = 1;
 };
 

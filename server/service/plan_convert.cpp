@@ -3,7 +3,7 @@
 #include <cmath>
 #include <set>
 
-#include "engine/errors.h"
+#include "engine/base/errors.h"
 #include "service/spec_checks.h"
 
 namespace probebake::service {

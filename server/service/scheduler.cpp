@@ -4,7 +4,7 @@
 #include <cctype>
 #include <cstdio>
 
-#include "cache/cache_key.h"
+#include "cache/cached_bake.h"
 #include "service/status.h"
 
 namespace probebake::service {
@@ -74,21 +74,19 @@ std::shared_ptr<Job> Scheduler::Submit(JobInput input, std::optional<Clock::time
     deadline = deadline ? std::min(*deadline, limit) : limit;
   }
   if (!slots_.empty() && input.key.empty()) {
-    std::vector<std::span<const std::byte>> files;
-    for (const auto& f : input.files) files.push_back(std::as_bytes(std::span(f->data(), f->size())));
-    input.key = cache::ResultKey(input.job, files, slots_.front()->identity);
+    input.key = cache::BakeKey(input.job, input.files, slots_.front()->identity);
   }
   std::shared_ptr<Job> job;
   std::size_t position = 0;
   bool attached = false;
   {
     std::lock_guard lock(mutex_);
-    const auto flight = in_flight_.find(input.key);
+    const auto flight = input.skip_cache ? in_flight_.end() : in_flight_.find(input.key);
     if (accepting_ && flight != in_flight_.end() && !flight->second->terminal() &&
         flight->second->cancel_reason() == CancelReason::kNone) {
       job = flight->second;
       job->ExtendDeadline(deadline);
-      ++callers_[job->id()];
+      job->AddPendingCaller();
       attached = true;
     } else if (!accepting_) {
       *status = grpc::Status(grpc::StatusCode::UNAVAILABLE,
@@ -103,13 +101,13 @@ std::shared_ptr<Job> Scheduler::Submit(JobInput input, std::optional<Clock::time
                                    std::to_string(options_.max_queued) + "); retry later");
       } else {
         job = std::make_shared<Job>(NewIdLocked(), std::move(input), now, deadline);
+        job->AddPendingCaller();
         position = queue_.size();
         // The Queued event is posted before any worker can see the job, so it is always first.
         job->PostQueued(static_cast<std::uint32_t>(position));
         queue_.push_back(job);
         jobs_.emplace(job->id(), job);
-        if (!job->input().key.empty()) in_flight_[job->input().key] = job;
-        callers_[job->id()] = 1;
+        if (!job->input().key.empty() && !job->input().skip_cache) in_flight_[job->input().key] = job;
         UpdateGaugesLocked();
       }
     }
@@ -146,17 +144,23 @@ void Scheduler::FailQueued(const std::shared_ptr<Job>& job, const grpc::Status& 
   idle_cv_.notify_all();
 }
 
-std::shared_ptr<Job> Scheduler::Cancel(const std::string& id) {
+std::shared_ptr<Job> Scheduler::Cancel(const std::string& id, std::uint64_t attachment,
+                                       std::size_t* other_callers) {
   std::shared_ptr<Job> job;
   bool was_queued = false;
   std::vector<std::shared_ptr<Job>> queue;
+  if (other_callers) *other_callers = 0;
   {
     std::lock_guard lock(mutex_);
     const auto it = jobs_.find(id);
     if (it == jobs_.end()) return nullptr;
     job = it->second;
-    if (const auto c = callers_.find(id); c != callers_.end() && c->second > 1 && !job->terminal()) {
-      --c->second;
+    // Without an attachment the request is taken to come from one of the streams (a plugin
+    // running `probebake cancel JOB` beside its own `probebake bake`).
+    const std::size_t streams = job->SubscribersExcept(attachment);
+    const std::size_t others = attachment != 0 ? streams : streams - std::min<std::size_t>(streams, 1);
+    if (others > 0 && !job->terminal()) {
+      if (other_callers) *other_callers = others;
       return job;  // others still wait for this job
     }
     job->RequestCancel(CancelReason::kClient);
@@ -201,7 +205,6 @@ void Scheduler::Tick() {
       return kv.second->terminal() && kv.second->finished_at() + retention < now;
     });
     std::erase_if(in_flight_, [](const auto& kv) { return kv.second->terminal(); });
-    std::erase_if(callers_, [this](const auto& kv) { return !jobs_.contains(kv.first); });
   }
   for (const auto& job : expired) {
     FailQueued(job, grpc::Status(grpc::StatusCode::DEADLINE_EXCEEDED,

@@ -19,7 +19,7 @@
 #include <unordered_set>
 #include <vector>
 
-#include "engine/bake.h"
+#include "engine/pipeline/bake.h"
 #include "service/activity.h"
 #include "service/job.h"
 #include "service/logger.h"
@@ -54,6 +54,8 @@ class Scheduler {
 
   // Queues a job and posts its Queued event. On refusal returns nullptr and sets *status to
   // UNAVAILABLE (shutting down) or RESOURCE_EXHAUSTED (queue full).
+  // The returned job counts the caller as pending until its event stream subscribes
+  // (Job::CallerSubscribed), so a cancel in between cannot take the job from under it.
   // Single flight: a job whose result key equals that of a queued or running job is not queued
   // again; the caller is attached to that job (and streams its events) and the job's deadline is
   // extended to the caller's if that is later, so one bake serves every identical request.
@@ -61,9 +63,12 @@ class Scheduler {
                               grpc::Status* status);
   std::shared_ptr<Job> Find(const std::string& id) const;
   // Cancels a job (CancelReason::kClient); a queued job fails at once. nullptr if unknown.
-  // A job with several attached callers is not cancelled: the caller is detached and the work
-  // goes on for the others.
-  std::shared_ptr<Job> Cancel(const std::string& id);
+  // A job that event streams other than the caller's own still watch is not cancelled: identical
+  // requests share one job, so the caller is only detached and the work goes on for the others;
+  // *other_callers (may be null) receives their number. The caller's stream is `attachment`, or
+  // with 0 any one of the job's streams.
+  std::shared_ptr<Job> Cancel(const std::string& id, std::uint64_t attachment = 0,
+                              std::size_t* other_callers = nullptr);
 
   // Housekeeping, called periodically: fails queued jobs whose deadline passed, forgets finished
   // jobs past the retention time.
@@ -109,7 +114,6 @@ class Scheduler {
   std::unordered_set<std::shared_ptr<Job>> running_;
   std::unordered_map<std::string, std::shared_ptr<Job>> jobs_;
   std::unordered_map<std::string, std::shared_ptr<Job>> in_flight_;  // by result key
-  std::unordered_map<std::string, int> callers_;                     // by job id, while running
   bool accepting_ = true;
   bool stopping_ = false;
   std::mt19937_64 id_rng_;

@@ -9,7 +9,7 @@
 #include <string>
 #include <utility>
 
-#include "engine/errors.h"
+#include "engine/base/errors.h"
 
 namespace probebake::service::spec_checks {
 

@@ -1,10 +1,12 @@
 #include "service/spec_convert.h"
 
+#include "contract/spec_json.h"
+
 #include <google/protobuf/util/json_util.h>
 
 #include <algorithm>
 
-#include "engine/errors.h"
+#include "engine/base/errors.h"
 #include "service/plan_convert.h"
 #include "service/spec_checks.h"
 
@@ -105,24 +107,14 @@ void CheckOutputsNeeds(const engine::Job& job) {
 }  // namespace
 
 v1::BakeSpec ParseSpecJson(const std::string& json) {
-  v1::BakeSpec spec;
-  google::protobuf::util::JsonParseOptions options;
-  options.ignore_unknown_fields = false;
-  const auto status = google::protobuf::util::JsonStringToMessage(json, &spec, options);
-  if (!status.ok()) {
-    throw EngineError(ErrorCode::kInvalidSpec,
-                      "spec: " + std::string(status.message().data(), status.message().size()));
+  try {
+    return contract::ParseSpecJson(json);
+  } catch (const contract::BadInputError& e) {
+    throw EngineError(ErrorCode::kInvalidSpec, e.what());
   }
-  return spec;
 }
 
-std::string SpecToJson(const v1::BakeSpec& spec) {
-  std::string out;
-  google::protobuf::util::JsonPrintOptions options;
-  options.preserve_proto_field_names = true;
-  (void)google::protobuf::util::MessageToJsonString(spec, &out, options);
-  return out;
-}
+std::string SpecToJson(const v1::BakeSpec& spec) { return contract::SpecToJson(spec); }
 
 engine::Job ToEngineJob(const v1::BakeSpec& spec) {
   engine::Job job;
@@ -254,7 +246,7 @@ engine::Job ToEngineJob(const v1::BakeSpec& spec) {
     if (pv.has_ao_roughness()) p.ao_roughness = pv.ao_roughness();
     if (pv.has_sphere_size()) p.sphere_size = static_cast<int>(std::min<std::uint32_t>(pv.sphere_size(), 1u << 20));
     if (pv.has_truth_face_size()) p.truth_face_size = static_cast<int>(std::min<std::uint32_t>(pv.truth_face_size(), 1u << 20));
-    engine::ValidatePreview(p);  // engine/preview_job.h
+    engine::ValidatePreview(p);  // engine/job/preview_job.h
     if (!job.specular || job.specular->lobe != engine::Lobe::kGgx || job.specular->levels.empty()) {
       Fail("preview", "needs a specular section with lobe \"ggx\" and at least one level");
     }

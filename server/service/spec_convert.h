@@ -4,7 +4,7 @@
 
 #include <string>
 
-#include "engine/job.h"
+#include "engine/job/job.h"
 #include "probebake/v1/spec.pb.h"
 
 namespace probebake::service {

@@ -6,9 +6,12 @@
 
 #include <string_view>
 
-#include "engine/errors.h"
+#include "contract/exit_codes.h"
+#include "engine/base/errors.h"
 
 namespace probebake::service {
+
+using contract::StatusCodeName;
 
 // kInvalidSpec, kUnsupportedFormat, kMalformedInput, kBadTexels -> INVALID_ARGUMENT;
 // kLimitExceeded -> RESOURCE_EXHAUSTED; kCancelled -> CANCELLED; kDeadlineExceeded ->
@@ -18,8 +21,5 @@ grpc::StatusCode StatusCodeFor(engine::ErrorCode code);
 
 // The status for an engine error, its message unchanged.
 grpc::Status ToGrpcStatus(const engine::EngineError& error);
-
-// "OK", "CANCELLED", ... (the names of google.rpc.Code).
-std::string_view StatusCodeName(grpc::StatusCode code);
 
 }  // namespace probebake::service

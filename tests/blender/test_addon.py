@@ -120,8 +120,7 @@ def start_daemon(args, tmp):
     ready = os.path.join(folder, "ready.json")
     log = open(os.path.join(folder, "probebaked.log"), "w")
     proc = subprocess.Popen(
-        [args.probebaked, "serve", "--listen", "unix:" + sock, "--ready-file", ready,
-         "--work-dir", os.path.join(folder, "work")],
+        [args.probebaked, "serve", "--listen", "unix:" + sock, "--ready-file", ready],
         stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
     until = time.monotonic() + 30
     while not os.path.exists(ready):
@@ -362,7 +361,7 @@ def check_bake(c, scene, core, operators, tmp):
         got = sorted(lv["kernel"]["roughness"] for lv in levels)
         c.expect(got == [0.1, 0.45, 0.8], "levels baked at roughness 0.1, 0.45, 0.8: %s" % got)
     else:
-        # The planner's record (manifest "scene", PlanJson in server/engine/plan.cpp): every
+        # The planner's record (manifest "scene", PlanJson in server/engine/planner/plan.cpp): every
         # material value maps onto one level, or a blend of two, of specular.levels.
         planned = manifest.get("scene", {}).get("materials", {})
         c.expect(sorted(planned) == sorted(ROUGHNESS),

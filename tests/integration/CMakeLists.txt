@@ -27,7 +27,7 @@ target_compile_options(probebake_integration_tests PRIVATE ${PROBEBAKE_WARNINGS}
 # The engine only writes test probes and reads outputs back; everything under test goes through
 # the daemon's socket.
 target_link_libraries(probebake_integration_tests PRIVATE probebake_proto probebake_it_protos
-  probebake_engine gRPC::grpc++ nlohmann_json::nlohmann_json GTest::gtest_main Threads::Threads)
+  probebake_contract probebake_engine gRPC::grpc++ nlohmann_json::nlohmann_json GTest::gtest_main Threads::Threads)
 target_compile_definitions(probebake_integration_tests PRIVATE
   PROBEBAKED_BIN="$<TARGET_FILE:probebaked>"
   PROBEBAKE_BIN="$<TARGET_FILE:probebake>"

@@ -13,10 +13,9 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "cli/exit_codes.h"
-#include "engine/image.h"
+#include "contract/exit_codes.h"
+#include "engine/image/image.h"
 #include "harness.h"
-#include "service/exit_codes.h"
 
 namespace probebake::it {
 namespace {
@@ -24,28 +23,6 @@ namespace {
 namespace fs = std::filesystem;
 using namespace std::chrono_literals;
 using nlohmann::json;
-
-// The CLI's exit codes are the daemon's table (README, "Exit codes").
-constexpr bool SameCode(cli::ExitCode a, service::ExitCode b) {
-  return static_cast<int>(a) == static_cast<int>(b);
-}
-static_assert(SameCode(cli::kExitOk, service::kExitOk) &&
-              SameCode(cli::kExitInternal, service::kExitInternal) &&
-              SameCode(cli::kExitUsage, service::kExitUsage) &&
-              SameCode(cli::kExitBadInput, service::kExitBadInput) &&
-              SameCode(cli::kExitUnavailable, service::kExitUnavailable) &&
-              SameCode(cli::kExitCancelled, service::kExitCancelled) &&
-              SameCode(cli::kExitExhausted, service::kExitExhausted) &&
-              SameCode(cli::kExitIo, service::kExitIo));
-
-std::vector<json> JsonLines(const std::string& text) {
-  std::vector<json> out;
-  std::istringstream in(text);
-  std::string line;
-  while (std::getline(in, line))
-    if (!line.empty()) out.push_back(json::parse(line));
-  return out;
-}
 
 // Removes what legitimately differs between two bakes of the same job: the timings.
 json WithoutTimings(json m) {
@@ -269,7 +246,9 @@ TEST_F(CliTest, TimeoutShorterThanTheBake) {
 
 TEST_F(CliTest, AutoStartsTheLocalDaemonAndItExitsWhenIdle) {
   TempDir runtime;  // mode 0700, as $XDG_RUNTIME_DIR is
+  TempDir user_cache;
   const EnvChanges env = {{"XDG_RUNTIME_DIR", runtime.path()},
+                          {"XDG_CACHE_HOME", user_cache.path()},
                           {"PROBEBAKE_SERVER", std::nullopt},
                           {"PROBEBAKED", std::nullopt},  // found next to the probebake binary
                           {"PROBEBAKE_IDLE_EXIT_SECONDS", "3"}};

@@ -16,11 +16,12 @@
 #include <iterator>
 #include <nlohmann/json.hpp>
 #include <random>
+#include <sstream>
 #include <stdexcept>
 #include <thread>
 
-#include "engine/digest.h"
-#include "engine/image.h"
+#include "engine/base/digest.h"
+#include "engine/image/image.h"
 
 namespace probebake::it {
 
@@ -109,8 +110,7 @@ ProcessResult RunProcess(const std::vector<std::string>& argv, const EnvChanges&
 }
 
 Daemon::Daemon(const std::vector<std::string>& listen, const std::vector<std::string>& flags) {
-  std::vector<std::string> argv = {PROBEBAKED_BIN,      "serve",      "--ready-file",
-                                   dir_ / "ready.json", "--work-dir", dir_ / "work"};
+  std::vector<std::string> argv = {PROBEBAKED_BIN, "serve", "--ready-file", dir_ / "ready.json"};
   for (const std::string& a : listen) {
     argv.push_back("--listen");
     argv.push_back(a);
@@ -331,6 +331,15 @@ std::vector<std::string> ListDir(const std::string& dir) {
     names.push_back(e.path().filename().string());
   std::sort(names.begin(), names.end());
   return names;
+}
+
+std::vector<nlohmann::json> JsonLines(const std::string& text) {
+  std::vector<nlohmann::json> out;
+  std::istringstream in(text);
+  std::string line;
+  while (std::getline(in, line))
+    if (!line.empty() && line.front() == '{') out.push_back(nlohmann::json::parse(line));
+  return out;
 }
 
 }  // namespace probebake::it

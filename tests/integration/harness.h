@@ -9,6 +9,7 @@
 #include <chrono>
 #include <functional>
 #include <map>
+#include <nlohmann/json.hpp>
 #include <memory>
 #include <optional>
 #include <string>
@@ -157,6 +158,9 @@ inline constexpr const char* kSlowSpec = R"({
   "specular": {"lobe": "ggx", "profile": "reference", "levels": [
     {"roughness": 0.4, "size": 64}, {"roughness": 0.5, "size": 64}, {"roughness": 0.6, "size": 64},
     {"roughness": 0.7, "size": 64}, {"roughness": 0.8, "size": 64}, {"roughness": 0.9, "size": 64}]}})";
+
+// The JSON objects of a JSON-lines text (`--json` output), one a line; other lines are skipped.
+std::vector<nlohmann::json> JsonLines(const std::string& text);
 
 // Files in a folder (names only, sorted); empty if it does not exist.
 std::vector<std::string> ListDir(const std::string& dir);

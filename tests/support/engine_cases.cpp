@@ -10,7 +10,7 @@
 
 #include <glm/geometric.hpp>
 
-#include "engine/image.h"
+#include "engine/image/image.h"
 
 namespace probebake::test_support {
 

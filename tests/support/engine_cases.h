@@ -1,6 +1,6 @@
 // Engine-side test content and comparisons shared by the filter tests: the bundled probes, the
 // corner-sun hard case, fixed texel samples and the relative error against the float64
-// reference (engine/reference.h).
+// reference (engine/filters/reference.h).
 #pragma once
 
 #include <cstddef>
@@ -10,9 +10,9 @@
 
 #include <glm/vec3.hpp>
 
-#include "engine/cubemap.h"
-#include "engine/probe.h"
-#include "engine/reference.h"
+#include "engine/cubemap/cubemap.h"
+#include "engine/image/probe.h"
+#include "engine/filters/reference.h"
 
 namespace probebake::test_support {
 

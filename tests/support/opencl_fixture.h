@@ -2,7 +2,7 @@
 // process, with PoCL's kernel cache in the build folder so programs compile once per build.
 #pragma once
 
-#include "engine/executor.h"
+#include "engine/base/executor.h"
 #include "engine/opencl/runtime.h"
 
 namespace probebake::test_support {

@@ -12,7 +12,7 @@
 #include <fstream>
 #include <sstream>
 
-#include "service/bake_command.h"
+#include "commands/bake_command.h"
 
 namespace probebake::testing {
 
@@ -110,7 +110,7 @@ int RunBakeInProcess(const std::string& probe, const std::string& spec_json,
                      const std::string& out_dir, bool opencl) {
   const std::string spec_path = out_dir + ".spec.json";
   WriteText(spec_path, spec_json);
-  service::BakeCommandOptions options;
+  commands::BakeCommandOptions options;
   options.probe = probe;
   options.spec = spec_path;
   options.out = out_dir;
@@ -118,7 +118,7 @@ int RunBakeInProcess(const std::string& probe, const std::string& spec_json,
   options.quiet = true;
   options.no_opencl = !opencl;
   options.no_cache = true;  // the tests check the engine, never a cached result
-  return service::RunBakeCommand(options);
+  return commands::RunBakeCommand(options);
 }
 
 std::string ProbebakedPath() {

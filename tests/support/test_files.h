@@ -49,7 +49,7 @@ std::string ReadText(const std::string& path);
 void WriteText(const std::string& path, const std::string& text);
 nlohmann::json ReadJson(const std::string& path);
 
-// Runs `probebaked bake` in-process (service::RunBakeCommand, the same code as the binary) with
+// Runs `probebaked bake` in-process (commands::RunBakeCommand, the same code as the binary) with
 // the spec text written to a file beside the output. Returns the exit code. By default the bake
 // runs on the CPU only (no OpenCL device: every output is the float64 reference); with
 // `opencl` it uses the device the command would pick, as the shipped binary does.

@@ -1,7 +1,5 @@
 // The result key (README, "Cache key"): a fixed job has a fixed key in every process, each field
 // that can change the output changes it, and fields that cannot change this bake do not.
-#include "cache/cache_key.h"
-
 #include <gtest/gtest.h>
 
 #include <functional>
@@ -9,8 +7,9 @@
 #include <string>
 #include <vector>
 
-#include "engine/bake.h"
-#include "engine/digest.h"
+#include "cache/cached_bake.h"
+#include "engine/base/digest.h"
+#include "engine/pipeline/bake.h"
 
 namespace probebake {
 namespace {
@@ -40,10 +39,13 @@ engine::EngineIdentity FixedIdentity() {
   return id;
 }
 
+engine::ProbeFile File(const std::string& bytes) {
+  return {std::make_shared<const std::string>(bytes), engine::Sha256Hex(bytes)};
+}
+
 std::string Key(const Job& job, const engine::EngineIdentity& id, const std::string& probe) {
-  const std::span<const std::byte> bytes = std::as_bytes(std::span(probe));
-  const std::span<const std::byte> files[] = {bytes};
-  return cache::ResultKey(job, files, id);
+  const engine::ProbeFile files[] = {File(probe)};
+  return cache::BakeKey(job, files, id);
 }
 
 // The documented encoding of FixedJob() on the probe "probe-bytes"; a change to it changes every
@@ -176,14 +178,13 @@ TEST(CacheKey, FieldsThatCannotChangeTheOutputLeaveTheKey) {
 }
 
 TEST(CacheKey, SixFacesAreKeyedAsTheFacesLayout) {
-  const std::string a = "face";
-  const std::span<const std::byte> f = std::as_bytes(std::span(a));
-  const std::span<const std::byte> files[] = {f, f, f, f, f, f};
+  const engine::ProbeFile f = File("face");
+  const engine::ProbeFile files[] = {f, f, f, f, f, f};
   Job auto_job = FixedJob();
   Job faces_job = FixedJob();
   faces_job.input.layout = engine::Layout::kFaces;
-  EXPECT_EQ(cache::ResultKey(auto_job, files, FixedIdentity()),
-            cache::ResultKey(faces_job, files, FixedIdentity()));
+  EXPECT_EQ(cache::BakeKey(auto_job, files, FixedIdentity()),
+            cache::BakeKey(faces_job, files, FixedIdentity()));
 }
 
 }  // namespace

@@ -8,7 +8,7 @@
 #include <string>
 
 #include "cache/result_cache.h"
-#include "engine/errors.h"
+#include "engine/base/errors.h"
 
 namespace probebake {
 namespace {

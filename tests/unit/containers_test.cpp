@@ -23,11 +23,11 @@
 #include <string>
 #include <vector>
 
-#include "engine/bake.h"
+#include "engine/pipeline/bake.h"
 #include "engine/containers/containers.h"
-#include "engine/cubemap.h"
-#include "engine/errors.h"
-#include "engine/image.h"
+#include "engine/cubemap/cubemap.h"
+#include "engine/base/errors.h"
+#include "engine/image/image.h"
 #include "support/test_files.h"
 
 namespace probebake {

@@ -1,5 +1,5 @@
 // Edge fix-ups: the derived cube topology, the value blends, and the bent / warp directions.
-#include "engine/edge_fixup.h"
+#include "engine/filters/edge_fixup.h"
 
 #include <gtest/gtest.h>
 
@@ -189,7 +189,7 @@ TEST(EdgeFixup, Blend2SlopeJumpIdentities) {
 }
 
 TEST(EdgeFixup, BentAnglesMatchModifiedCubeMapGen) {
-  // ibl-math.md 7.2 table: A_c and ModifiedCubeMapGen's max beta (degrees, printed to 3-4
+  // docs/formulas.md 7.2 table: A_c and ModifiedCubeMapGen's max beta (degrees, printed to 3-4
   // significant digits; half a unit of the last digit allowed).
   struct Row {
     int n;

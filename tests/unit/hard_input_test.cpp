@@ -18,11 +18,11 @@
 #include <random>
 #include <string>
 
-#include "engine/bake.h"
-#include "engine/errors.h"
-#include "engine/executor.h"
-#include "engine/image.h"
-#include "engine/probe.h"
+#include "engine/base/errors.h"
+#include "engine/base/executor.h"
+#include "engine/image/image.h"
+#include "engine/image/probe.h"
+#include "engine/pipeline/bake.h"
 #include "service/exit_codes.h"
 #include "support/cube_images.h"
 #include "support/engine_cases.h"
@@ -494,6 +494,10 @@ TEST(HardInput, CommandLineExitCodesAndNoOutputOnFailure) {
   testing::WriteExr(dir.File("nan.exr"), nan_img);
   testing::WriteText(dir.File("strict.json"), R"({"input": {"sanitize": "strict"}, "sh": {}})");
   testing::WriteExr(dir.File("ok.exr"), Filled(4, 24, 0.5f));
+  // A folder of faces without -Z.
+  fs::create_directories(dir.File("five_faces"));
+  for (const char* f : {"px", "nx", "py", "ny", "pz"})
+    testing::WriteExr(dir.File(std::string("five_faces/") + f + ".exr"), Filled(4, 4, 0.5f));
 
   struct Case {
     std::string probe, spec;
@@ -505,7 +509,9 @@ TEST(HardInput, CommandLineExitCodesAndNoOutputOnFailure) {
       {"huge.exr", good_spec, {service::kExitBadInput, service::kExitExhausted}, "huge.exr"},
       {"nan.exr", dir.File("strict.json"), {service::kExitBadInput}, "pixel (2, 3)"},
       {"ok.exr", bad_spec, {service::kExitBadInput}, "specular.levels[0].roughness"},
-      {"missing.exr", good_spec, {service::kExitIo}, "missing.exr"},
+      // An input that cannot be read is an invalid probe (3), not an output failure (7).
+      {"missing.exr", good_spec, {service::kExitBadInput}, "missing.exr"},
+      {"five_faces", good_spec, {service::kExitBadInput}, "no face file named nz"},
   };
   int index = 0;
   for (const Case& c : cases) {

@@ -1,6 +1,6 @@
 // Runtime LOD mappings: round trips, the kernel-space blend optimum against a numerical
 // minimisation, the regression's optimality, and consistency with the engine's level sizing.
-#include "engine/lod.h"
+#include "engine/math/lod.h"
 
 #include <gtest/gtest.h>
 
@@ -9,9 +9,9 @@
 #include <numbers>
 #include <vector>
 
-#include "engine/errors.h"
-#include "engine/job.h"
-#include "engine/shininess.h"
+#include "engine/base/errors.h"
+#include "engine/job/job.h"
+#include "engine/math/shininess.h"
 
 namespace probebake::engine {
 namespace {
@@ -89,7 +89,8 @@ TEST(Lod, ResolutionMatchedFitIsTheLeastSquaresOptimum) {
   const double best = sse(lod.slope, lod.offset);
   for (double ds : {-1e-3, 1e-3}) EXPECT_GT(sse(lod.slope + ds, lod.offset), best);
   for (double dc : {-1e-3, 1e-3}) EXPECT_GT(sse(lod.slope, lod.offset + dc), best);
-  // The talk's form holds: slope close to 1/2, offset close to the size rule's -2.
+  // The fitted form holds (docs/formulas.md 4.4): slope close to 1/2, offset close to the size
+  // rule's -2.
   EXPECT_NEAR(lod.slope, 0.5, 0.01);
   EXPECT_NEAR(lod.offset, -2.0, 0.1);
   // The stated residual is the real one on an independent grid.
@@ -125,10 +126,10 @@ TEST(Lod, ResolutionMatchedRoundTrips) {
 TEST(Lod, GlossChainRoundTripsAndDefaults) {
   GlossChainLod lod;
   lod.level_count = 8;
-  // Defaults GS = 10, GB = 1 give p in [2, 2048] (ibl-math.md 4.4).
+  // Defaults GS = 10, GB = 1 give p in [2, 2048] (docs/formulas.md 4.4).
   EXPECT_DOUBLE_EQ(lod.ValueForLevel(0), 2048.0);
   EXPECT_DOUBLE_EQ(lod.ValueForLevel(7), 2.0);
-  EXPECT_NEAR(lod.ValueForLevel(3), 105.0, 0.5);  // ibl-math.md 4.4 table: 105
+  EXPECT_NEAR(lod.ValueForLevel(3), 105.0, 0.5);  // docs/formulas.md 4.4 table: 105
   for (double a = 0.0; a <= 7.0; a += 0.25) {
     EXPECT_NEAR(lod.LevelForValue(lod.ValueForLevel(a)), a, 1e-12) << a;
   }

@@ -1,6 +1,6 @@
 // GGX DFG LUT and AmbientBRDF table: closed forms, the published reference values
-// (ibl-math.md 5.2 and 6.4), and an independent brute-force quadrature in l-space.
-#include "engine/lut.h"
+// (docs/formulas.md 5.2 and 6.4), and an independent brute-force quadrature in l-space.
+#include "engine/lut/lut.h"
 
 #include <gtest/gtest.h>
 
@@ -12,15 +12,16 @@
 #include <string>
 #include <vector>
 
-#include "engine/errors.h"
-#include "engine/image.h"
+#include "engine/base/errors.h"
+#include "engine/image/image.h"
 
 namespace probebake::engine {
 namespace {
 
 constexpr double kPi = std::numbers::pi;
 
-// The tables in ibl-math.md print 4 decimals: a correct value is within half a unit of the last
+// The tables in docs/formulas.md 5.2 and 6.4 print 4 decimals (the exact roughness-0 row of 5.2
+// excepted): a correct value is within half a unit of the last
 // digit (5e-5) of the printed one, plus the error of the quadrature that made the table. That
 // error is not stated; two cells (DFG UE4 r = 0.25, mu = 0.5: 0.902349; AmbientBRDF s = 100,
 // F0 = 0.04, mu = 0.02: 0.0268505, both confirmed by the brute force below) sit within 6e-7 of a
@@ -124,13 +125,13 @@ TEST(DfgLut, QuadratureIsConverged) {
 }
 
 TEST(DfgLut, MatchesReferenceTable) {
-  // ibl-math.md 5.2: (A, B) height-correlated [UE4 Schlick-Smith k = alpha/2].
+  // docs/formulas.md 5.2: (A, B) height-correlated [UE4 Schlick-Smith k = alpha/2].
   struct Cell {
     double r, mu, a, b, a_ue4, b_ue4;
   };
-  // The A values of the cell r = 0.25, mu = 0.1 (0.5053, 0.3914) are not used: the brute force
-  // in l-space (AgreesWithBruteForceInLightSpace below; converged to 1e-6 at a 2048 x 4096 grid)
-  // gives 0.505147 and 0.391268, so the table's narrow-lobe grazing cell is 1.5e-4 / 1.3e-4 high.
+  // The cell r = 0.25, mu = 0.1 is not used here: docs/formulas.md 5.2 prints it as the brute
+  // force in l-space gives it (AgreesWithBruteForceInLightSpace below; converged to 1e-6 at a
+  // 2048 x 4096 grid: 0.505147 and 0.391268), not from the 4-decimal source table.
   const Cell cells[] = {
       {0.25, 1.0, 0.9957, 0.0, 0.9943, 0.0},      {0.25, 0.5, 0.9557, 0.0326, 0.9024, 0.0305},
       {0.5, 1.0, 0.9158, 0.0, 0.8950, 0.0},       {0.5, 0.5, 0.8349, 0.0223, 0.7285, 0.0185},
@@ -239,7 +240,7 @@ TEST(DfgLut, ExrAndHeaderRoundTrip) {
   options.height = 4;
   const DfgLut lut = BakeDfgLut(options);
   const std::string path = std::string(PROBEBAKE_BUILD_DIR) + "/lut_test_dfg.exr";
-  WriteDfgLutExr(path, lut, DfgForm::kMultiScatter, PixelType::kFloat);
+  engine::WriteFileBytes(path, EncodeDfgLutExr(lut, DfgForm::kMultiScatter, PixelType::kFloat));
   const Image img = ReadImageFile(path);
   ASSERT_EQ(img.width, 8);
   ASSERT_EQ(img.height, 4);
@@ -274,7 +275,7 @@ TEST(DfgLut, ExrAndHeaderRoundTrip) {
 // ---- AmbientBRDF ------------------------------------------------------------------------------
 
 TEST(AmbientBrdf, ClosedFormAtNormalIncidence) {
-  // ibl-math.md 6.2: 0.5 at s = 0, 0.728 at 10, 0.9615 at 100, -> 1.
+  // docs/formulas.md 6.2: 0.5 at s = 0, 0.728 at 10, 0.9615 at 100, -> 1.
   EXPECT_NEAR(AmbientBrdfAlbedoAtNormal(0.0), 0.5, 1e-15);
   EXPECT_NEAR(AmbientBrdfAlbedoAtNormal(10.0), 0.7279, kTableTolerance);
   EXPECT_NEAR(AmbientBrdfAlbedoAtNormal(100.0), 0.9615, kTableTolerance);
@@ -294,8 +295,8 @@ TEST(AmbientBrdf, NormalizationMatchesItsDefinition) {
     }
     EXPECT_NEAR(1.0 / GotandaNormalization(s), sum, 1e-8 * sum) << s;
   }
-  // The published linear fit: -0.4 % at s = 10 (ibl-math.md 6.2) and small above s = 100, where
-  // its slope 0.0397436 against the exact 1/(8 pi) = 0.0397887 sets the limit -0.113 %.
+  // The published linear fit: -0.4 % at s = 10 (docs/formulas.md 6.2) and small above s = 100,
+  // where its slope 0.0397436 against the exact 1/(8 pi) = 0.0397887 sets the limit -0.113 %.
   for (double s : {100.0, 1000.0, 1e4, 1e5}) {
     EXPECT_LT(std::abs(GotandaNormalizationFit(s) / GotandaNormalization(s) - 1.0), 1.2e-3) << s;
   }
@@ -319,7 +320,7 @@ TEST(AmbientBrdf, QuadratureIsConverged) {
 }
 
 TEST(AmbientBrdf, MatchesReferenceTable) {
-  // ibl-math.md 6.4, A(mu, s, F0) for mu = 1, 0.75, 0.5, 0.25, 0.1, 0.02.
+  // docs/formulas.md 6.4, A(mu, s, F0) for mu = 1, 0.75, 0.5, 0.25, 0.1, 0.02.
   const double mus[6] = {1.0, 0.75, 0.5, 0.25, 0.1, 0.02};
   struct Row {
     double s, f0, a[6];
@@ -387,7 +388,8 @@ TEST(AmbientBrdf, TableBoundedVolumeExactAndWritable) {
   }
 
   const std::string path = std::string(PROBEBAKE_BUILD_DIR) + "/lut_test_ambient.exr";
-  WriteAmbientBrdfExr(path, t, AmbientBrdfLayout::kVolumeSlices, PixelType::kFloat);
+  engine::WriteFileBytes(
+      path, EncodeAmbientBrdfExr(t, AmbientBrdfLayout::kVolumeSlices, PixelType::kFloat));
   const Image img = ReadImageFile(path);
   ASSERT_EQ(img.width, 16);
   ASSERT_EQ(img.height, 24);

@@ -6,12 +6,12 @@
 #include <cmath>
 #include <string>
 
-#include "engine/bake.h"
-#include "engine/cubemap.h"
-#include "engine/errors.h"
-#include "engine/executor.h"
+#include "engine/pipeline/bake.h"
+#include "engine/cubemap/cubemap.h"
+#include "engine/base/errors.h"
+#include "engine/base/executor.h"
 #include "engine/opencl/runtime.h"
-#include "engine/probe.h"
+#include "engine/image/probe.h"
 #include "support/opencl_fixture.h"
 #include "service/spec_convert.h"
 #include "support/test_files.h"

@@ -1,5 +1,5 @@
-// The `hierarchical` GGX profile (engine/opencl/gather_plan.h, kernels/ggx_gather.cl) against the
-// float64 reference (engine/reference.h) on the probes of tests/data and on synthetic hard cases.
+// The `hierarchical` GGX profile (engine/hierarchy/gather_plan.h, kernels/ggx_gather.cl) against the
+// float64 reference (engine/filters/reference.h) on the probes of tests/data and on synthetic hard cases.
 //
 // Metric: relative RMS = sqrt(sum (out - ref)^2 / sum ref^2) over the RGB values of the compared
 // texels (every texel of small levels, a fixed random subset of larger ones).
@@ -23,12 +23,12 @@
 #include <string>
 #include <vector>
 
-#include "engine/cubemap.h"
-#include "engine/executor.h"
+#include "engine/cubemap/cubemap.h"
+#include "engine/base/executor.h"
 #include "engine/opencl/filters.h"
 #include "engine/opencl/runtime.h"
-#include "engine/probe.h"
-#include "engine/reference.h"
+#include "engine/image/probe.h"
+#include "engine/filters/reference.h"
 #include "support/engine_cases.h"
 #include "support/opencl_fixture.h"
 

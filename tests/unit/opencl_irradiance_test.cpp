@@ -17,12 +17,12 @@
 #include <glm/geometric.hpp>
 #include <random>
 
-#include "engine/cubemap.h"
-#include "engine/executor.h"
+#include "engine/base/executor.h"
+#include "engine/cubemap/cubemap.h"
+#include "engine/filters/reference.h"
+#include "engine/image/probe.h"
 #include "engine/opencl/filters.h"
 #include "engine/opencl/runtime.h"
-#include "engine/probe.h"
-#include "engine/reference.h"
 #include "support/engine_cases.h"
 #include "support/opencl_fixture.h"
 

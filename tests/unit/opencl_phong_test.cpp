@@ -1,12 +1,12 @@
 // The `phong` profile (engine/opencl/phong_gather.h, kernels/phong_gather.cl) against the float64
-// reference (engine/reference.h) on the probes of tests/data and on hard cases.
+// reference (engine/filters/reference.h) on the probes of tests/data and on hard cases.
 //
 // Metric: relative RMS = sqrt(sum (out - ref)^2 / sum ref^2) over the RGB values of the compared
 // texels (every texel of small levels, a fixed random subset of larger ones).
 //
 // Bound (kPhongProfileBound = 2e-3, phong_bake.h). The output differs from the reference by
 //   (a) the cutoff: the kernel mass dropped beyond theta_c is epsilon^((p+1)/p) <= epsilon = 1e-6
-//       of the total (ibl-math.md 4.2), i.e. <= 1e-6 (max L / out) relative: 1e-6 for smooth
+//       of the total (docs/formulas.md 4.2), i.e. <= 1e-6 (max L / out) relative: 1e-6 for smooth
 //       probes, <= 1e-6 x 1e6 = 1 only for an output whose every weighted texel is dark while a
 //       1e6 sun sits just beyond theta_c, which the corner-sun test bounds separately (there the
 //       sun is within the cutoff of every output that sees it at 1e-6 of its peak);
@@ -29,17 +29,17 @@
 #include <string>
 #include <vector>
 
-#include "engine/bake.h"
-#include "engine/cubemap.h"
-#include "engine/edge_fixup.h"
-#include "engine/executor.h"
-#include "engine/job.h"
+#include "engine/pipeline/bake.h"
+#include "engine/cubemap/cubemap.h"
+#include "engine/filters/edge_fixup.h"
+#include "engine/base/executor.h"
+#include "engine/job/job.h"
 #include "engine/opencl/filters.h"
 #include "engine/opencl/phong_gather.h"
-#include "engine/phong_bake.h"
-#include "engine/probe.h"
-#include "engine/reference.h"
-#include "engine/shininess.h"
+#include "engine/pipeline/phong_bake.h"
+#include "engine/image/probe.h"
+#include "engine/filters/reference.h"
+#include "engine/math/shininess.h"
 #include "service/spec_convert.h"
 #include "support/engine_cases.h"
 #include "support/opencl_fixture.h"
@@ -65,7 +65,7 @@ std::vector<std::size_t> Texels(int size, std::size_t count) {
 ReferenceLobe Phong(double p) { return ReferenceLobe{ReferenceKernel::kPhong, p, 0.0}; }
 
 TEST(OpenClPhong, CutoffAngleMatchesDefinition) {
-  // cos^p(theta_c) = epsilon; ibl-math.md 4.2: 75.45 deg at p = 10 and 9.50 deg at p = 1000
+  // cos^p(theta_c) = epsilon; docs/formulas.md 4.2: 75.45 deg at p = 10 and 9.50 deg at p = 1000
   // for epsilon = 1e-6.
   EXPECT_NEAR(opencl::PhongCutoffAngle(10, 1e-6) * 180 / std::numbers::pi, 75.45, 0.01);
   EXPECT_NEAR(opencl::PhongCutoffAngle(1000, 1e-6) * 180 / std::numbers::pi, 9.50, 0.01);
@@ -159,7 +159,7 @@ TEST(OpenClPhong, HotTexelOnEdge) {
   }
 }
 
-// Blinn shininess 1e4 and 1e5 on a 128 source (ibl-math.md 10.5): s = 1e4 is p = 2499 (fitted),
+// Blinn shininess 1e4 and 1e5 on a 128 source (docs/formulas.md 10.5): s = 1e4 is p = 2499 (fitted),
 // filtered at the top size 128 from source texels alone (the lobe's standard deviation, 0.02 rad,
 // is 1.3 texels); s = 1e5, p = 24999 > 128^2 takes the mirror rule.
 TEST(OpenClPhong, HighShininess) {

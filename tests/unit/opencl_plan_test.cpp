@@ -1,4 +1,4 @@
-// The partitions of the `hierarchical` profile (engine/opencl/gather_plan.h): every source texel
+// The partitions of the `hierarchical` profile (engine/hierarchy/gather_plan.h): every source texel
 // is summed at most once per tile, and the texels left out are exactly those no output of the
 // tile can see (beyond every output's horizon), so the plan is the reference sum regrouped.
 #include <gtest/gtest.h>
@@ -6,9 +6,9 @@
 #include <glm/geometric.hpp>
 #include <vector>
 
-#include "engine/cubemap.h"
-#include "engine/executor.h"
-#include "engine/opencl/gather_plan.h"
+#include "engine/base/executor.h"
+#include "engine/cubemap/cubemap.h"
+#include "engine/hierarchy/gather_plan.h"
 
 namespace probebake::engine::opencl {
 namespace {

@@ -5,13 +5,13 @@
 #include <cmath>
 #include <string>
 
-#include "engine/bake.h"
-#include "engine/cubemap.h"
-#include "engine/executor.h"
-#include "engine/kernel_sources.h"
+#include "engine/base/executor.h"
+#include "engine/cubemap/cubemap.h"
 #include "engine/opencl/cl_error.h"
 #include "engine/opencl/filters.h"
+#include "engine/opencl/kernel_sources.h"
 #include "engine/opencl/runtime.h"
+#include "engine/pipeline/bake.h"
 
 namespace probebake::engine::opencl {
 namespace {

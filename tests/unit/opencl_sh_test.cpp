@@ -5,19 +5,20 @@
 // compensated sums add no error growing with the number of terms; the coefficients therefore
 // carry an error <= 1e-6 of sum_j |Omega_j Y_lm L_j| <= 1e-6 * L00 * max|Y| sqrt(4 pi)... which
 // for the probes and the cases below stays under 1e-6 * max(L00, 1) per coefficient. For a
-// constant environment the l >= 1 coefficients must vanish to the same bound (ibl-math.md 10.7).
+// constant environment the l = 1..3 coefficients must vanish to the same bound
+// (docs/formulas.md 10.7).
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <cstdio>
 #include <numbers>
 
-#include "engine/cubemap.h"
-#include "engine/executor.h"
+#include "engine/base/executor.h"
+#include "engine/cubemap/cubemap.h"
+#include "engine/filters/reference.h"
+#include "engine/math/sh.h"
 #include "engine/opencl/filters.h"
 #include "engine/opencl/runtime.h"
-#include "engine/reference.h"
-#include "engine/sh.h"
 #include "support/opencl_fixture.h"
 
 namespace probebake::engine {

@@ -1,4 +1,4 @@
-// The Phong family's wiring and its CPU profiles (engine/phong_bake.h): spec -> job (profiles,
+// The Phong family's wiring and its CPU profiles (engine/pipeline/phong_bake.h): spec -> job (profiles,
 // edge fix-ups, cutoff), the fitted Blinn -> Phong conversion in the pipeline, the mirror rule,
 // the cache key, the manifest's specular.lod round trip, and the box / gaussian profiles against
 // the float64 reference.
@@ -13,17 +13,17 @@
 
 #include <glm/geometric.hpp>
 
-#include "engine/bake.h"
-#include "engine/cubemap.h"
-#include "engine/errors.h"
-#include "engine/executor.h"
-#include "engine/job.h"
-#include "engine/lod.h"
-#include "engine/phong_bake.h"
-#include "engine/probe.h"
-#include "engine/reference.h"
-#include "engine/seams.h"
-#include "engine/shininess.h"
+#include "engine/pipeline/bake.h"
+#include "engine/cubemap/cubemap.h"
+#include "engine/base/errors.h"
+#include "engine/base/executor.h"
+#include "engine/job/job.h"
+#include "engine/math/lod.h"
+#include "engine/pipeline/phong_bake.h"
+#include "engine/image/probe.h"
+#include "engine/filters/reference.h"
+#include "engine/filters/seams.h"
+#include "engine/math/shininess.h"
 #include "service/spec_convert.h"
 #include "support/engine_cases.h"
 

@@ -1,7 +1,7 @@
-// The scene planner (engine/plan.h): lobe distances against closed forms, level merging and
+// The scene planner (engine/planner/plan.h): lobe distances against closed forms, level merging and
 // counts, the size rule against the float64 reference on a real probe, range coverage, the
 // memory budget, spec errors, the cache key, and a scene bake end to end.
-#include "engine/plan.h"
+#include "engine/planner/plan.h"
 
 #include <gtest/gtest.h>
 
@@ -12,13 +12,13 @@
 #include <fstream>
 #include <random>
 
-#include "engine/bake.h"
-#include "engine/errors.h"
-#include "engine/executor.h"
-#include "engine/image.h"
-#include "engine/lod.h"
-#include "engine/probe.h"
-#include "engine/reference.h"
+#include "engine/pipeline/bake.h"
+#include "engine/base/errors.h"
+#include "engine/base/executor.h"
+#include "engine/image/image.h"
+#include "engine/math/lod.h"
+#include "engine/image/probe.h"
+#include "engine/filters/reference.h"
 #include "service/spec_convert.h"
 #include "support/test_files.h"
 

@@ -1,8 +1,8 @@
-// The preview renderer (engine/preview.h): the furnace (a constant environment, where the split
-// sum is exact), and the end-to-end shading error of the default profile on the bundled probes,
-// split into the split-sum approximation (exact prefiltered value vs brute force) and the bake's
-// share (baked outputs vs the exact prefiltered value).
-#include "engine/preview.h"
+// The preview renderer (engine/preview/preview.h): the furnace (a constant environment, where the
+// split sum is exact), and the end-to-end shading error of the default profile on the bundled
+// probes, split into the split-sum approximation (exact prefiltered value vs brute force) and the
+// bake's share (baked outputs vs the exact prefiltered value).
+#include "engine/preview/preview.h"
 
 #include <gtest/gtest.h>
 
@@ -11,10 +11,10 @@
 #include <fstream>
 #include <glm/geometric.hpp>
 
-#include "engine/bake.h"
-#include "engine/image.h"
-#include "engine/probe.h"
-#include "engine/reference.h"
+#include "engine/filters/reference.h"
+#include "engine/image/image.h"
+#include "engine/image/probe.h"
+#include "engine/pipeline/bake.h"
 #include "support/opencl_fixture.h"
 
 namespace probebake {

@@ -1,6 +1,6 @@
 // Cube-map addressing against CONVENTIONS.md: the texel direction table, texel -> direction ->
-// texel round trips, exact solid angles (sum 4 pi, Girard = atan2, ibl-math.md 2's values), and
-// the solid-angle-weighted mip pyramid.
+// texel round trips, exact solid angles (sum 4 pi, Girard = atan2, docs/formulas.md 2's values),
+// and the solid-angle-weighted mip pyramid.
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -11,7 +11,7 @@
 #include <numbers>
 #include <random>
 
-#include "engine/cubemap.h"
+#include "engine/cubemap/cubemap.h"
 #include "support/independent_reference.h"
 
 namespace probebake::engine {
@@ -82,7 +82,7 @@ TEST(CubeMapDirections, TexelDirectionTexelRoundTrip) {
 // Sum over 6 N^2 texels of the exact solid angle is 4 pi. Rounding: each texel's four corner terms
 // |A| <= pi/6 carry ~4 eps relative each (products, sqrt, atan2), so <= 16 eps pi/6 absolute per
 // texel, and the n-term summation adds n eps 4 pi: |sum - 4 pi| <= n eps (16 pi/6 + 4 pi).
-// (The centre-differential approximation, 0.02 % off per texel at N = 64 by ibl-math.md 2,
+// (The centre-differential approximation, 0.02 % off per texel at N = 64 by docs/formulas.md 2,
 // misses 4 pi by orders of magnitude more.)
 TEST(SolidAngle, SumsToFourPiForEverySizeUpTo128) {
   for (int n = 1; n <= 128; ++n) {
@@ -113,7 +113,7 @@ TEST(SolidAngle, GirardEqualsAtan2OnRandomTexels) {
   }
 }
 
-// ibl-math.md 2: the N = 8 corner texel is 0.0155686078666 (both forms; 12 digits given, so
+// docs/formulas.md 2: the N = 8 corner texel is 0.0155686078666 (both forms; 12 digits given, so
 // 5e-13), and at N = 2 every texel is pi/6 (a quarter of a face of 4 pi / 6).
 TEST(SolidAngle, PublishedValues) {
   EXPECT_NEAR(TexelSolidAngle(0, 0, 8), 0.0155686078666, 5e-13);
@@ -122,7 +122,7 @@ TEST(SolidAngle, PublishedValues) {
   for (int j = 0; j < 2; ++j)
     for (int i = 0; i < 2; ++i) EXPECT_NEAR(TexelSolidAngle(i, j, 2), kPi / 6, 4 * kEps);
   EXPECT_NEAR(TexelSolidAngle(0, 0, 1), 4 * kPi / 6, 8 * kEps);
-  // The max/min ratio at N = 64 (ibl-math.md 2's table: 5.03).
+  // The max/min ratio at N = 64 (docs/formulas.md 2's table: 5.03).
   const auto w = FaceSolidAngles(64);
   const auto [lo, hi] = std::minmax_element(w.begin(), w.end());
   EXPECT_NEAR(*hi / *lo, 5.03, 0.005);

@@ -1,5 +1,5 @@
 // White furnace: a constant probe c must come out as c from every filtered output, at every size,
-// and as L00 = c sqrt(4 pi) with every other SH coefficient ~0 (ibl-math.md 10.8, item 1).
+// and as L00 = c sqrt(4 pi) with every other SH coefficient ~0 (docs/formulas.md 10.8, item 1).
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -7,9 +7,9 @@
 #include <numbers>
 #include <string>
 
-#include "engine/bake.h"
-#include "engine/executor.h"
-#include "engine/probe.h"
+#include "engine/base/executor.h"
+#include "engine/image/probe.h"
+#include "engine/pipeline/bake.h"
 #include "support/independent_reference.h"
 
 namespace probebake::engine {

@@ -28,9 +28,9 @@
 #include <limits>
 #include <string>
 
-#include "engine/image.h"
-#include "engine/job.h"
-#include "engine/probe.h"
+#include "engine/image/image.h"
+#include "engine/image/probe.h"
+#include "engine/job/job.h"
 #include "support/cube_images.h"
 #include "support/independent_reference.h"
 #include "support/test_files.h"

@@ -30,9 +30,9 @@
 #include <numbers>
 #include <tuple>
 
-#include "engine/cubemap.h"
-#include "engine/errors.h"
-#include "engine/probe.h"
+#include "engine/base/errors.h"
+#include "engine/cubemap/cubemap.h"
+#include "engine/image/probe.h"
 #include "support/cube_images.h"
 #include "support/independent_reference.h"
 #include "support/test_files.h"

@@ -1,7 +1,7 @@
-// Seam metrics (ibl-math.md 7.4): bounds on smooth data, blend's exact C0 fix, and the
+// Seam metrics (docs/formulas.md 7.4): bounds on smooth data, blend's exact C0 fix, and the
 // ground-truth variant's view of clamped lookups versus warp. The DISABLED_ test at the end
 // prints the seam table for a real probe (see its comment for the command).
-#include "engine/seams.h"
+#include "engine/filters/seams.h"
 
 #include <gtest/gtest.h>
 
@@ -13,11 +13,11 @@
 #include <random>
 #include <string>
 
-#include "engine/edge_fixup.h"
-#include "engine/image.h"
-#include "engine/job.h"
-#include "engine/probe.h"
-#include "engine/reference.h"
+#include "engine/filters/edge_fixup.h"
+#include "engine/filters/reference.h"
+#include "engine/image/image.h"
+#include "engine/image/probe.h"
+#include "engine/job/job.h"
 
 namespace probebake::engine {
 namespace {

@@ -1,6 +1,6 @@
 // A single directional light through order-3 SH (nine coefficients) reproduces the closed form of
-// ibl-math.md 3.2: E(gamma) / E0 = 3/32 + cos(gamma) / 2 + 15/32 cos^2(gamma), peak 1.0625 at the
-// light, minimum -19/480 = -0.0396 at acos(-8/15) = 122.2 degrees, +0.0625 at the antipode.
+// docs/formulas.md 3.2: E(gamma) / E0 = 3/32 + cos(gamma) / 2 + 15/32 cos^2(gamma), peak 1.0625 at
+// the light, minimum -19/480 = -0.0396 at acos(-8/15) = 122.2 degrees, +0.0625 at the antipode.
 //
 // The light is one texel of a fine cube baked through the real pipeline (engine::Bake), so its
 // projection is exactly L_lm = L Omega Y_lm(omega) with E0 = L Omega; the reconstruction uses the
@@ -13,10 +13,10 @@
 #include <cmath>
 #include <numbers>
 
-#include "engine/bake.h"
-#include "engine/executor.h"
-#include "engine/probe.h"
-#include "engine/sh.h"
+#include "engine/base/executor.h"
+#include "engine/image/probe.h"
+#include "engine/math/sh.h"
+#include "engine/pipeline/bake.h"
 #include "support/independent_reference.h"
 
 namespace probebake::engine {

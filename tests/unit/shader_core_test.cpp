@@ -1,8 +1,8 @@
-// The runtime shading core (client/shaders/probebake_core.h) compiled as OpenCL C, the same text
+// The runtime shading core (kernels/probebake_core.h) compiled as OpenCL C, the same text
 // the GLSL and HLSL includes compile, evaluated on the test device and compared with the float64
-// C++ versions (engine/preview_shading.h) and with the engine's own bake-side functions (LOD
-// mappings, warp, bent, SH): the talk's specular-occlusion conditions, blend weights summing to
-// one, parallax correction returning r at the probe centre, and LOD round trips.
+// C++ versions (engine/preview/preview_shading.h) and with the engine's own bake-side functions
+// (LOD mappings, warp, bent, SH): the talk's specular-occlusion conditions, blend weights summing
+// to one, parallax correction returning r at the probe centre, and LOD round trips.
 //
 // Tolerances. Inputs are float32 values given to both sides exactly, so the differences are the
 // float32 evaluation errors alone: epsilon = 2^-24 = 6e-8 per operation, OpenCL's built-ins
@@ -18,13 +18,14 @@
 #include <string>
 #include <vector>
 
-#include "engine/cubemap.h"
-#include "engine/edge_fixup.h"
-#include "engine/kernel_sources.h"
-#include "engine/lod.h"
-#include "engine/lut.h"
-#include "engine/preview_shading.h"
-#include "engine/sh.h"
+#include "engine/cubemap/cubemap.h"
+#include "engine/filters/edge_fixup.h"
+#include "engine/lut/lut.h"
+#include "engine/math/lod.h"
+#include "engine/math/sh.h"
+#include "engine/opencl/kernel_sources.h"
+#include "engine/opencl/launch.h"
+#include "engine/preview/preview_shading.h"
 #include "support/opencl_fixture.h"
 
 namespace probebake {
@@ -111,24 +112,14 @@ class ShaderCore : public ::testing::Test {
     std::vector<float> in(cases.size() * kIn, 0.0f), out(cases.size() * kOut, 0.0f);
     for (std::size_t i = 0; i < cases.size(); ++i)
       std::copy(cases[i].begin(), cases[i].end(), in.begin() + static_cast<long>(i * kIn));
-    cl_int err = CL_SUCCESS;
-    engine::opencl::Kernel kernel(clCreateKernel(program_->get(), "core_eval", &err));
-    engine::opencl::Check(err, "clCreateKernel", "core_eval");
     engine::opencl::Buffer bin =
         rt.NewBuffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, in.size() * sizeof(float), in.data());
     engine::opencl::Buffer bout = rt.NewBuffer(CL_MEM_WRITE_ONLY, out.size() * sizeof(float));
     engine::opencl::Queue q = rt.NewQueue();
-    cl_mem a = bin.get(), b = bout.get();
-    engine::opencl::SetArg(kernel.get(), 0, a, "core_eval");
-    engine::opencl::SetArg(kernel.get(), 1, b, "core_eval");
-    engine::opencl::SetArg(kernel.get(), 2, static_cast<cl_int>(fn), "core_eval");
-    const std::size_t n = cases.size();
-    engine::opencl::Check(
-        clEnqueueNDRangeKernel(q.get(), kernel.get(), 1, nullptr, &n, nullptr, 0, nullptr, nullptr),
-        "clEnqueueNDRangeKernel", "core_eval");
-    engine::opencl::Check(clEnqueueReadBuffer(q.get(), b, CL_TRUE, 0, out.size() * sizeof(float),
-                                              out.data(), 0, nullptr, nullptr),
-                          "clEnqueueReadBuffer", "core_eval");
+    engine::opencl::KernelLaunch(program_->get(), "core_eval")
+        .Args(bin, bout, static_cast<cl_int>(fn))
+        .Enqueue(q, {cases.size()});
+    engine::opencl::ReadBuffer(q, bout, out.data(), out.size() * sizeof(float), "core_eval");
     return out;
   }
 
@@ -147,7 +138,7 @@ glm::dvec3 Out3(const std::vector<float>& out, std::size_t i) {
 }
 
 TEST_F(ShaderCore, LodMappingsMatchEngineAndRoundTrip) {
-  // UE4 GGX mapping against engine/lod.h GgxLod, and level -> roughness -> level.
+  // UE4 GGX mapping against engine/math/lod.h GgxLod, and level -> roughness -> level.
   const engine::GgxLod ggx{8, 1.0, 1.2};
   std::vector<std::vector<float>> fwd, inv;
   for (int k = 0; k <= 40; ++k) {

@@ -1,6 +1,6 @@
 // Blinn shininess -> Phong exponent: the engine's closed-form L2 distance and optimum against an
 // independent brute-force optimisation done here, and the fitted function against both.
-#include "engine/shininess.h"
+#include "engine/math/shininess.h"
 
 #include <gtest/gtest.h>
 
@@ -80,8 +80,8 @@ TEST(Shininess, OptimumMatchesIndependentOptimisation) {
 }
 
 TEST(Shininess, UnitPeakCriterionReproducesPublishedColumn) {
-  // ibl-math.md 4.3, "least-squares shape": s/p = 5.40, 4.69, 4.06, 4.006 at s = 5, 10, 100, 1000
-  // (printed to half a unit of the last digit).
+  // docs/formulas.md 4.3, "least-squares shape": s/p = 5.40, 4.69, 4.06, 4.006 at s = 5, 10, 100,
+  // 1000 (printed to half a unit of the last digit).
   const double s[4] = {5, 10, 100, 1000}, ratio[4] = {5.40, 4.69, 4.06, 4.006},
                half_unit[4] = {0.005, 0.005, 0.005, 0.0005};
   for (int k = 0; k < 4; ++k) {

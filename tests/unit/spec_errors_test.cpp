@@ -5,8 +5,8 @@
 
 #include <string>
 
-#include "engine/errors.h"
-#include "engine/job.h"
+#include "engine/base/errors.h"
+#include "engine/job/job.h"
 #include "service/spec_convert.h"
 
 namespace probebake::service {

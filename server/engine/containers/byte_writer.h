@@ -9,7 +9,7 @@
 #include <string>
 #include <vector>
 
-#include "engine/errors.h"
+#include "engine/base/errors.h"
 
 namespace probebake::engine::containers_internal {
 
@@ -46,12 +46,7 @@ class ByteWriter {
   }
   std::size_t size() const { return bytes_.size(); }
 
-  void WriteFile(const std::string& path) const {
-    std::ofstream out(path, std::ios::binary);
-    out.write(reinterpret_cast<const char*>(bytes_.data()),
-              static_cast<std::streamsize>(bytes_.size()));
-    if (!out.flush()) throw EngineError(ErrorCode::kIo, path + ": write failed");
-  }
+  std::string str() const { return std::string(bytes_.begin(), bytes_.end()); }
 
  private:
   std::vector<std::uint8_t> bytes_;

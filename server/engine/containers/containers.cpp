@@ -7,8 +7,8 @@
 #include <fstream>
 #include <string>
 
-#include "engine/errors.h"
-#include "engine/image.h"
+#include "engine/base/errors.h"
+#include "engine/image/image.h"
 
 namespace probebake::engine {
 
@@ -84,17 +84,10 @@ std::vector<CubeMap> BuildMipChain(std::span<const CubeMap* const> levels, const
 }
 
 std::uint16_t ToHalfClamped(float v, std::int64_t& clamped) {
-  if (v > kHalfMax) {
-    v = kHalfMax;
-    ++clamped;
-  } else if (v < -kHalfMax) {
-    v = -kHalfMax;
-    ++clamped;
-  }
-  return Imath::half(v).bits();
+  return Imath::half(ClampToHalfRange(v, clamped)).bits();
 }
 
-void WriteShJson(const std::string& path, const ShCoefficients& radiance) {
+void WriteShJson(OutputFiles& out, const std::string& name, const ShCoefficients& radiance) {
   const auto triples = [](const ShCoefficients& sh) {
     nlohmann::json a = nlohmann::json::array();
     for (const auto& c : sh.c) a.push_back({c[0], c[1], c[2]});
@@ -111,9 +104,7 @@ void WriteShJson(const std::string& path, const ShCoefficients& radiance) {
   j["irradiance"] = {
       {"meaning", "E_lm / pi = A_l / pi * L_lm (a white Lambertian surface's exit radiance)"},
       {"coefficients", triples(ShIrradianceForm(radiance))}};
-  std::ofstream out(path);
-  out << j.dump(2) << "\n";
-  if (!out.flush()) throw EngineError(ErrorCode::kIo, path + ": write failed");
+  out.Add(name, j.dump(2) + "\n");
 }
 
 namespace {
@@ -135,17 +126,17 @@ bool IsPowerOfTwo(int v) { return v > 0 && (v & (v - 1)) == 0; }
 // named `stem` + ext, `stem`_<level> + ext and `irradiance_stem` + ext. `write` writes one cube
 // file and returns its half clamp count; `half` says whether that count belongs in the manifest.
 template <typename WriteFn>
-nlohmann::json WriteCubeFiles(const BakeResult& result, const std::string& dir,
-                              const std::string& stem, const std::string& irradiance_stem,
-                              const std::string& ext, bool per_level, bool half,
-                              const std::vector<CubeMap>& chain, const std::vector<ChainMip>& info,
-                              std::vector<std::string>& files, WriteFn write) {
+nlohmann::json WriteCubeFiles(const BakeResult& result, OutputFiles& out, const std::string& stem,
+                              const std::string& irradiance_stem, const std::string& ext,
+                              bool per_level, bool half, const std::vector<CubeMap>& chain,
+                              const std::vector<ChainMip>& info, std::vector<std::string>& files,
+                              WriteFn write) {
   nlohmann::json j = nlohmann::json::object();
   if (!result.specular.empty()) {
     nlohmann::json list = nlohmann::json::array();
     const auto add = [&](const std::string& file, std::span<const CubeMap> mips,
                          std::span<const ChainMip> mi) {
-      const std::int64_t clamped = write(dir + "/" + file, mips);
+      const std::int64_t clamped = write(out, file, mips);
       nlohmann::json e = {{"file", file}, {"size", mips[0].size}, {"mips", MipsJson(mi)}};
       if (half) e["half_clamped"] = clamped;
       list.push_back(e);
@@ -165,8 +156,7 @@ nlohmann::json WriteCubeFiles(const BakeResult& result, const std::string& dir,
   }
   if (result.irradiance) {
     const std::string file = irradiance_stem + ext;
-    const std::int64_t clamped =
-        write(dir + "/" + file, std::span<const CubeMap>(&*result.irradiance, 1));
+    const std::int64_t clamped = write(out, file, std::span<const CubeMap>(&*result.irradiance, 1));
     j["irradiance"] = {{"file", file}, {"size", result.irradiance->size}};
     if (half) j["irradiance"]["half_clamped"] = clamped;
     files.push_back(file);
@@ -176,7 +166,7 @@ nlohmann::json WriteCubeFiles(const BakeResult& result, const std::string& dir,
 
 }  // namespace
 
-nlohmann::json WriteContainers(const BakeResult& result, const std::string& dir) {
+nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out) {
   nlohmann::json c = nlohmann::json::object();
   if (!result.job.outputs) return c;
   const OutputsJob& o = *result.job.outputs;
@@ -207,9 +197,10 @@ nlohmann::json WriteContainers(const BakeResult& result, const std::string& dir)
   if (o.Has(Container::kKtx2)) {
     const Ktx2Format fmt = o.ktx2_format;
     nlohmann::json j = WriteCubeFiles(
-        result, dir, "specular", "irradiance", ".ktx2", per_level, fmt == Ktx2Format::kRgba16f,
-        chain, info, files, [fmt](const std::string& path, std::span<const CubeMap> mips) {
-          return WriteKtx2Cube(path, mips, fmt);
+        result, out, "specular", "irradiance", ".ktx2", per_level, fmt == Ktx2Format::kRgba16f,
+        chain, info, files,
+        [fmt](OutputFiles& sink, const std::string& name, std::span<const CubeMap> mips) {
+          return WriteKtx2Cube(sink, name, mips, fmt);
         });
     j["format"] = Ktx2FormatName(fmt);
     j["vk_format"] = fmt == Ktx2Format::kRgba16f ? "VK_FORMAT_R16G16B16A16_SFLOAT"
@@ -219,9 +210,10 @@ nlohmann::json WriteContainers(const BakeResult& result, const std::string& dir)
   if (o.Has(Container::kDds)) {
     const Ktx2Format fmt = o.dds_format;
     nlohmann::json j = WriteCubeFiles(
-        result, dir, "specular", "irradiance", ".dds", per_level, fmt == Ktx2Format::kRgba16f,
-        chain, info, files, [fmt](const std::string& path, std::span<const CubeMap> mips) {
-          return WriteDdsCube(path, mips, fmt);
+        result, out, "specular", "irradiance", ".dds", per_level, fmt == Ktx2Format::kRgba16f,
+        chain, info, files,
+        [fmt](OutputFiles& sink, const std::string& name, std::span<const CubeMap> mips) {
+          return WriteDdsCube(sink, name, mips, fmt);
         });
     j["format"] = Ktx2FormatName(fmt);
     j["dxgi_format"] = fmt == Ktx2Format::kRgba16f ? "DXGI_FORMAT_R16G16B16A16_FLOAT"
@@ -230,24 +222,24 @@ nlohmann::json WriteContainers(const BakeResult& result, const std::string& dir)
   }
   if (o.Has(Container::kExrMip)) {
     const PixelType pixel = result.job.pixel;
-    nlohmann::json j =
-        WriteCubeFiles(result, dir, "specular_envmap", "irradiance_envmap", ".exr", per_level,
-                       pixel == PixelType::kHalf, chain, info, files,
-                       [pixel](const std::string& path, std::span<const CubeMap> mips) {
-                         return WriteExrEnvmapCube(path, mips, pixel);
-                       });
+    nlohmann::json j = WriteCubeFiles(
+        result, out, "specular_envmap", "irradiance_envmap", ".exr", per_level,
+        pixel == PixelType::kHalf, chain, info, files,
+        [pixel](OutputFiles& sink, const std::string& name, std::span<const CubeMap> mips) {
+          return WriteExrEnvmapCube(sink, name, mips, pixel);
+        });
     j["pixel"] = PixelTypeName(pixel);
     j["orientation"] = "OpenEXR cube envmap (ImfEnvmap.h), converted from the canonical faces";
     c["exr_mip"] = j;
   }
   if (o.Has(Container::kGltf)) {
-    nlohmann::json j = WriteGltfIbl(dir, "probe", chain, info, *result.sh);
+    nlohmann::json j = WriteGltfIbl(out, "probe", chain, info, *result.sh);
     files.push_back(j["file"].get<std::string>());
     for (const auto& img : j["images"]) files.push_back(img.get<std::string>());
     c["gltf"] = j;
   }
   if (o.Has(Container::kShJson)) {
-    WriteShJson(dir + "/sh.json", *result.sh);
+    WriteShJson(out, "sh.json", *result.sh);
     c["sh_json"] = {{"file", "sh.json"}};
     files.push_back("sh.json");
   }

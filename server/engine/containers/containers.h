@@ -15,10 +15,10 @@
 #include <string>
 #include <vector>
 
-#include "engine/bake.h"
-#include "engine/containers/outputs_job.h"
-#include "engine/cubemap.h"
-#include "engine/sh.h"
+#include "engine/cubemap/cubemap.h"
+#include "engine/job/outputs_job.h"
+#include "engine/math/sh.h"
+#include "engine/result/bake_result.h"
 
 namespace probebake::engine {
 
@@ -31,7 +31,7 @@ std::string OutputsKeyText(const std::optional<OutputsJob>& outputs);
 // each holds, at which size, resampled or not) and the count of values clamped to 65504 for
 // half texels. Throws EngineError(kInvalidSpec) for a chain that cannot be built (named field),
 // EngineError(kIo) on a write failure.
-nlohmann::json WriteContainers(const BakeResult& result, const std::string& dir);
+nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out);
 
 // --- building blocks (also used by the tests) ---
 
@@ -62,20 +62,20 @@ void CheckMipChain(const std::string& path, std::span<const CubeMap> mips, const
 
 // KTX 2.0 cube (faceCount 6, levelCount = mips.size(), mips[0] the largest), supercompression
 // none, RGBA (alpha 1). Returns the number of values clamped to 65504 (rgba16f).
-std::int64_t WriteKtx2Cube(const std::string& path, std::span<const CubeMap> mips,
+std::int64_t WriteKtx2Cube(OutputFiles& out, const std::string& name, std::span<const CubeMap> mips,
                            Ktx2Format format);
 
 // DDS cube (DX10 header, DXGI_FORMAT_R16G16B16A16_FLOAT or R32G32B32A32_FLOAT, all six faces,
 // mips[0] the largest). Returns the number of values clamped to 65504 (rgba16f).
-std::int64_t WriteDdsCube(const std::string& path, std::span<const CubeMap> mips,
+std::int64_t WriteDdsCube(OutputFiles& out, const std::string& name, std::span<const CubeMap> mips,
                           Ktx2Format format = Ktx2Format::kRgba16f);
 
 // OpenEXR cube environment map (envmap = cube), tiled. With `full_chain`, mipmapped
 // (MIPMAP_LEVELS, ROUND_DOWN): mips.size() baked levels, then the rest of the chain OpenEXR needs
 // by solid-angle reduction of the last mip, and below face size 1 (1 x 3, 1 x 1) box averages of
 // rows. Needs a power-of-two mips[0] size for a chain. Returns the half clamp count.
-std::int64_t WriteExrEnvmapCube(const std::string& path, std::span<const CubeMap> mips,
-                                PixelType pixel);
+std::int64_t WriteExrEnvmapCube(OutputFiles& out, const std::string& name,
+                                std::span<const CubeMap> mips, PixelType pixel);
 
 // The texel of our cube that OpenEXR's cube-face pixel (px, py) of `face` shows, for face size s
 // (the conversion WriteExrEnvmapCube applies).
@@ -92,11 +92,11 @@ std::array<std::uint8_t, 4> EncodeRgbd(const float* rgb, std::int64_t& clamped);
 
 // Writes `base`.gltf and the RGBD PNG faces `base`_m<mip>_f<face>.png; returns the manifest
 // object (file, images, mips).
-nlohmann::json WriteGltfIbl(const std::string& dir, const std::string& base,
+nlohmann::json WriteGltfIbl(OutputFiles& out, const std::string& base,
                             std::span<const CubeMap> mips, std::span<const ChainMip> info,
                             const ShCoefficients& radiance);
 
 // sh.json: order, basis, radiance and irradiance (E / pi) forms.
-void WriteShJson(const std::string& path, const ShCoefficients& radiance);
+void WriteShJson(OutputFiles& out, const std::string& name, const ShCoefficients& radiance);
 
 }  // namespace probebake::engine

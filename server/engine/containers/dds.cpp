@@ -5,9 +5,9 @@
 // resource with miscFlag TEXTURECUBE and arraySize 1 (one cube). A cube's data is stored face by
 // face (+X, -X, +Y, -Y, +Z, -Z), each face with its whole mip chain, largest first; every mip is
 // row-major from its top row (D3D's cube orientation = CONVENTIONS.md's).
+#include "engine/base/errors.h"
 #include "engine/containers/byte_writer.h"
 #include "engine/containers/containers.h"
-#include "engine/errors.h"
 
 namespace probebake::engine {
 
@@ -40,9 +40,9 @@ std::uint32_t FourCc(const char (&s)[5]) {
 
 }  // namespace
 
-std::int64_t WriteDdsCube(const std::string& path, std::span<const CubeMap> mips,
+std::int64_t WriteDdsCube(OutputFiles& out, const std::string& name, std::span<const CubeMap> mips,
                           Ktx2Format format) {
-  CheckMipChain(path, mips, "DDS");
+  CheckMipChain(name, mips, "DDS");
   const int s0 = mips[0].size;
   const auto size = static_cast<std::uint32_t>(s0);
   const bool half = format == Ktx2Format::kRgba16f;
@@ -90,7 +90,7 @@ std::int64_t WriteDdsCube(const std::string& path, std::span<const CubeMap> mips
       }
     }
   }
-  w.WriteFile(path);
+  out.Add(name, w.str());
   return clamped;
 }
 

@@ -11,15 +11,16 @@
 #include <OpenEXR/ImfFrameBuffer.h>
 #include <OpenEXR/ImfHeader.h>
 #include <OpenEXR/ImfStandardAttributes.h>
+#include <OpenEXR/ImfStdIO.h>
 #include <OpenEXR/ImfTileDescription.h>
 #include <OpenEXR/ImfTiledOutputFile.h>
 
 #include <algorithm>
 #include <exception>
 
+#include "engine/base/errors.h"
 #include "engine/containers/containers.h"
-#include "engine/errors.h"
-#include "engine/image.h"
+#include "engine/image/image.h"
 
 namespace probebake::engine {
 
@@ -85,8 +86,8 @@ Plane HalveRows(const Plane& a) {
 
 }  // namespace
 
-std::int64_t WriteExrEnvmapCube(const std::string& path, std::span<const CubeMap> mips,
-                                PixelType pixel) {
+std::int64_t WriteExrEnvmapCube(OutputFiles& files, const std::string& path,
+                                std::span<const CubeMap> mips, PixelType pixel) {
   if (mips.empty()) throw EngineError(ErrorCode::kInvalidSpec, path + ": no mips to write");
   const int s0 = mips[0].size;
   const bool chain = mips.size() > 1;
@@ -129,17 +130,20 @@ std::int64_t WriteExrEnvmapCube(const std::string& path, std::span<const CubeMap
       Imf::TileDescription(static_cast<unsigned>(tile), static_cast<unsigned>(tile),
                            chain ? Imf::MIPMAP_LEVELS : Imf::ONE_LEVEL, Imf::ROUND_DOWN));
   std::int64_t clamped = 0;
+  // Encoded in memory: OpenEXR's own string stream, the same bytes as its file stream.
+  Imf::StdOSStream stream;
   try {
-    Imf::TiledOutputFile out(path.c_str(), header, 1);
+    Imf::TiledOutputFile out(stream, header, 1);
     if (out.numLevels() != static_cast<int>(planes.size())) {
-      throw EngineError(ErrorCode::kIo, path + ": OpenEXR expects " +
-                                            std::to_string(out.numLevels()) + " levels, have " +
-                                            std::to_string(planes.size()));
+      throw EngineError(ErrorCode::kInternal, path + ": OpenEXR expects " +
+                                                  std::to_string(out.numLevels()) +
+                                                  " levels, have " + std::to_string(planes.size()));
     }
     for (int l = 0; l < out.numLevels(); ++l) {
       const Plane& p = planes[static_cast<std::size_t>(l)];
       if (out.levelWidth(l) != p.w || out.levelHeight(l) != p.h) {
-        throw EngineError(ErrorCode::kIo, path + ": level " + std::to_string(l) + " size mismatch");
+        throw EngineError(ErrorCode::kInternal,
+                          path + ": level " + std::to_string(l) + " size mismatch");
       }
       Imf::FrameBuffer fb;
       std::vector<Imath::half> hbuf;
@@ -169,8 +173,9 @@ std::int64_t WriteExrEnvmapCube(const std::string& path, std::span<const CubeMap
   } catch (const EngineError&) {
     throw;
   } catch (const std::exception& e) {
-    throw EngineError(ErrorCode::kIo, path + ": " + e.what());
+    throw EngineError(ErrorCode::kInternal, path + ": " + e.what());
   }
+  files.Add(path, stream.str());
   return clamped;
 }
 

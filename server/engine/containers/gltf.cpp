@@ -14,15 +14,16 @@
 //     phase: its Y1-1, Y11, Y2-1, Y21 are the negatives of ours. So
 //       c_gltf(l, m) = (-1)^[m odd] * A_l * L_lm = (-1)^[m odd] * pi * (our E/pi form).
 //     Directions are glTF's world frame (right-handed, +Y up), which is ours: no rotation.
+#include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
 #include <cmath>
 #include <fstream>
 #include <numbers>
 
-#include "engine/bake.h"
+#include "engine/base/errors.h"
 #include "engine/containers/containers.h"
-#include "engine/errors.h"
+#include "engine/result/bake_result.h"
 
 namespace probebake::engine {
 
@@ -66,7 +67,8 @@ std::array<std::uint8_t, 4> EncodeRgbd(const float* rgb, std::int64_t& clamped) 
 
 namespace {
 
-void WriteRgbdPng(const std::string& path, const CubeMap& cube, int face, std::int64_t& clamped) {
+void WriteRgbdPng(OutputFiles& files, const std::string& name, const CubeMap& cube, int face,
+                  std::int64_t& clamped) {
   const int s = cube.size;
   std::vector<std::uint8_t> px(static_cast<std::size_t>(s) * s * 4);
   for (int y = 0; y < s; ++y) {
@@ -78,17 +80,20 @@ void WriteRgbdPng(const std::string& path, const CubeMap& cube, int face, std::i
   OIIO::ImageSpec spec(s, s, 4, OIIO::TypeDesc::UINT8);
   // The alpha channel is D, not coverage: no (un)premultiplication on the way out.
   spec.attribute("oiio:UnassociatedAlpha", 1);
+  std::vector<unsigned char> bytes;
+  OIIO::Filesystem::IOVecOutput proxy(bytes);
   auto out = OIIO::ImageOutput::create("png");
-  if (!out || !out->open(path, spec) || !out->write_image(OIIO::TypeDesc::UINT8, px.data()) ||
-      !out->close()) {
-    throw EngineError(ErrorCode::kIo,
-                      path + ": PNG write failed" + (out ? ": " + out->geterror() : std::string()));
+  if (!out || !out->set_ioproxy(&proxy) || !out->open(name, spec) ||
+      !out->write_image(OIIO::TypeDesc::UINT8, px.data()) || !out->close()) {
+    throw EngineError(ErrorCode::kInternal,
+                      name + ": PNG encoder: " + (out ? out->geterror() : std::string()));
   }
+  files.Add(name, std::string(bytes.begin(), bytes.end()));
 }
 
 }  // namespace
 
-nlohmann::json WriteGltfIbl(const std::string& dir, const std::string& base,
+nlohmann::json WriteGltfIbl(OutputFiles& out, const std::string& base,
                             std::span<const CubeMap> mips, std::span<const ChainMip> info,
                             const ShCoefficients& radiance) {
   const auto coeffs = GltfIrradianceCoefficients(radiance);
@@ -100,7 +105,7 @@ nlohmann::json WriteGltfIbl(const std::string& dir, const std::string& base,
     nlohmann::json faces = nlohmann::json::array();
     for (int f = 0; f < kFaceCount; ++f) {
       const std::string file = base + "_m" + std::to_string(m) + "_f" + std::to_string(f) + ".png";
-      WriteRgbdPng(dir + "/" + file, mips[m], f, clamped);
+      WriteRgbdPng(out, file, mips[m], f, clamped);
       faces.push_back(images.size());
       images.push_back({{"uri", file}, {"mimeType", "image/png"}});
       names.push_back(file);
@@ -123,9 +128,7 @@ nlohmann::json WriteGltfIbl(const std::string& dir, const std::string& base,
   g["scene"] = 0;
   g["scenes"] = {{{"name", "probe"}, {"extensions", {{"EXT_lights_image_based", {{"light", 0}}}}}}};
   const std::string file = base + ".gltf";
-  std::ofstream out(dir + "/" + file);
-  out << g.dump(2) << "\n";
-  if (!out.flush()) throw EngineError(ErrorCode::kIo, dir + "/" + file + ": write failed");
+  out.Add(file, g.dump(2) + "\n");
 
   nlohmann::json mi = nlohmann::json::array();
   for (const ChainMip& c : info) {

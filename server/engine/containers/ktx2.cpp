@@ -9,10 +9,10 @@
 //   row-major from its top row (KTX's cube orientation = CONVENTIONS.md's).
 #include <numeric>
 
-#include "engine/bake.h"
+#include "engine/base/errors.h"
 #include "engine/containers/byte_writer.h"
 #include "engine/containers/containers.h"
-#include "engine/errors.h"
+#include "engine/result/bake_result.h"
 
 namespace probebake::engine {
 
@@ -65,9 +65,9 @@ void WriteKeyValue(containers_internal::ByteWriter& w, const std::string& key,
 
 }  // namespace
 
-std::int64_t WriteKtx2Cube(const std::string& path, std::span<const CubeMap> mips,
+std::int64_t WriteKtx2Cube(OutputFiles& out, const std::string& name, std::span<const CubeMap> mips,
                            Ktx2Format format) {
-  CheckMipChain(path, mips, "KTX2");
+  CheckMipChain(name, mips, "KTX2");
   const int s0 = mips[0].size;
   const bool half = format == Ktx2Format::kRgba16f;
   const std::uint32_t channel_bits = half ? 16 : 32;
@@ -127,7 +127,7 @@ std::int64_t WriteKtx2Cube(const std::string& path, std::span<const CubeMap> mip
     w.PatchU64(level_index_at + 24 * l + 8, length);
     w.PatchU64(level_index_at + 24 * l + 16, length);  // uncompressedByteLength
   }
-  w.WriteFile(path);
+  out.Add(name, w.str());
   return clamped;
 }
 

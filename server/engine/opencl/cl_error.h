@@ -6,7 +6,7 @@
 #include <string>
 #include <string_view>
 
-#include "engine/errors.h"
+#include "engine/base/errors.h"
 #include "engine/opencl/cl_api.h"
 
 namespace probebake::engine::opencl {

@@ -10,7 +10,8 @@
 #include <optional>
 #include <string>
 
-#include "engine/opencl/host_memory.h"
+#include "engine/base/host_memory.h"
+#include "engine/opencl/launch.h"
 
 namespace probebake::engine::opencl {
 
@@ -130,31 +131,24 @@ double DeviceSource::pyramid_ms() const { return impl_->pyramid_ms; }
 
 namespace {
 
-// Enqueues `kernel` over `tile_count` work-items in batches (checking for cancellation between
-// them) and reads back its 64 floats per tile. The kernel's arguments base_index, +1, +2 are its
-// first tile, the tile count and the output buffer.
-HostVector<float> RunTiles(DeviceSource::Impl& s, cl_kernel kernel, const char* name,
-                           std::size_t tile_count, cl_uint base_index, JobControl* control) {
+// Runs a tile kernel over `tile_count` work-items in batches (checking for cancellation between
+// them) and reads back its 64 floats per tile. `set_args(kernel, first, count, out)` sets all of
+// one batch's arguments: the kernel's own, then its first tile, the tile count and the output.
+template <typename SetArgs>
+HostVector<float> RunTiles(DeviceSource::Impl& s, const char* name, std::size_t tile_count,
+                           JobControl* control, SetArgs&& set_args) {
   HostVector<float> host(tile_count * 64);
   Buffer out = s.runtime.NewBuffer(CL_MEM_WRITE_ONLY, host.size() * sizeof(float));
-  const cl_mem out_mem = out.get();
+  KernelLaunch kernel(s.runtime, name);
   const auto count = static_cast<cl_uint>(tile_count);
-  SetArg(kernel, base_index + 1, count, name);
-  SetArg(kernel, base_index + 2, out_mem, name);
   const std::size_t batch = std::max<std::size_t>(256, (tile_count + 7) / 8);
   for (std::size_t begin = 0; begin < tile_count; begin += batch) {
     if (control) control->Check();
-    const auto base = static_cast<cl_uint>(begin);
-    SetArg(kernel, base_index, base, name);
-    const std::size_t global = std::min(batch, tile_count - begin);
-    Check(clEnqueueNDRangeKernel(s.queue.get(), kernel, 1, nullptr, &global, &kLocalSize, 0,
-                                 nullptr, nullptr),
-          "clEnqueueNDRangeKernel", name);
-    Check(clFinish(s.queue.get()), "clFinish", name);
+    set_args(kernel, static_cast<cl_uint>(begin), count, out);
+    kernel.Enqueue(s.queue, {std::min(batch, tile_count - begin)}, {}, {kLocalSize});
+    Finish(s.queue, name);
   }
-  Check(clEnqueueReadBuffer(s.queue.get(), out_mem, CL_TRUE, 0, host.size() * sizeof(float),
-                            host.data(), 0, nullptr, nullptr),
-        "clEnqueueReadBuffer", name);
+  ReadBuffer(s.queue, out, host.data(), host.size() * sizeof(float), name);
   return host;
 }
 
@@ -258,20 +252,12 @@ CubeMap GgxGather(DeviceSource& source, double alpha, int size, const GgxPlanOpt
   st.upload_ms += MsSince(t0);
 
   t0 = Clock::now();
-  const char* name = "ggx_gather";
-  Kernel kernel = s.runtime.NewKernel(name);
-  const cl_kernel k = kernel.get();
-  const cl_mem list_mem = list.get(), ranges_mem = ranges.get(), dirs_mem = dirs.get(),
-               lref_mem = lref.get();
   const float alpha2 = static_cast<float>(std::max(alpha * alpha, kMinAlpha2));
-  SetArg(k, 0, texels, name);
-  SetArg(k, 1, nodes, name);
-  SetArg(k, 2, list_mem, name);
-  SetArg(k, 3, ranges_mem, name);
-  SetArg(k, 4, dirs_mem, name);
-  SetArg(k, 5, lref_mem, name);
-  SetArg(k, 6, alpha2, name);
-  const HostVector<float> raw = RunTiles(s, k, name, tiles.count(), 7, &control);
+  const HostVector<float> raw =
+      RunTiles(s, "ggx_gather", tiles.count(), &control,
+               [&](KernelLaunch& k, cl_uint first, cl_uint count, const Buffer& out) {
+                 k.Args(texels, nodes, list, ranges, dirs, lref, alpha2, first, count, out);
+               });
   st.kernel_ms += MsSince(t0);
 
   t0 = Clock::now();
@@ -300,18 +286,11 @@ std::vector<std::array<double, 3>> GatherTiles(DeviceSource& source, const char*
   Buffer lref = s.Input(plan.lref);
   st.upload_ms += MsSince(t0);
   t0 = Clock::now();
-  Kernel kernel = s.runtime.NewKernel(kernel_name);
-  const cl_kernel k = kernel.get();
-  const cl_mem list_mem = list.get(), ranges_mem = ranges.get(), dirs_mem = dirs.get(),
-               lref_mem = lref.get();
-  SetArg(k, 0, texels, kernel_name);
-  SetArg(k, 1, nodes, kernel_name);
-  SetArg(k, 2, list_mem, kernel_name);
-  SetArg(k, 3, ranges_mem, kernel_name);
-  SetArg(k, 4, dirs_mem, kernel_name);
-  SetArg(k, 5, lref_mem, kernel_name);
-  SetArg(k, 6, param, kernel_name);
-  const HostVector<float> raw = RunTiles(s, k, kernel_name, tiles.count(), 7, &control);
+  const HostVector<float> raw =
+      RunTiles(s, kernel_name, tiles.count(), &control,
+               [&](KernelLaunch& k, cl_uint first, cl_uint count, const Buffer& out) {
+                 k.Args(texels, nodes, list, ranges, dirs, lref, param, first, count, out);
+               });
   st.kernel_ms += MsSince(t0);
   t0 = Clock::now();
   std::vector<std::array<double, 3>> out(tiles.count() * kTileLanes);
@@ -358,17 +337,11 @@ CubeMap IrradianceGather(DeviceSource& source, int size, const IrradiancePlanOpt
   st.upload_ms += MsSince(t0);
 
   t0 = Clock::now();
-  const char* name = "irradiance_gather";
-  Kernel kernel = s.runtime.NewKernel(name);
-  const cl_kernel k = kernel.get();
-  const cl_mem list_mem = list.get(), ranges_mem = ranges.get(), dirs_mem = dirs.get(),
-               lref_mem = lref.get();
-  SetArg(k, 0, nodes, name);
-  SetArg(k, 1, list_mem, name);
-  SetArg(k, 2, ranges_mem, name);
-  SetArg(k, 3, dirs_mem, name);
-  SetArg(k, 4, lref_mem, name);
-  const HostVector<float> raw = RunTiles(s, k, name, tiles.count(), 5, &control);
+  const HostVector<float> raw =
+      RunTiles(s, "irradiance_gather", tiles.count(), &control,
+               [&](KernelLaunch& k, cl_uint first, cl_uint count, const Buffer& out) {
+                 k.Args(nodes, list, ranges, dirs, lref, first, count, out);
+               });
   st.kernel_ms += MsSince(t0);
 
   t0 = Clock::now();
@@ -388,10 +361,6 @@ HostVector<float> RunBruteForce(DeviceSource::Impl& s, const ReferenceLobe& lobe
     for (int c = 0; c < 3; ++c) lref[t * 4 + c] = s.min_radiance[c];
   Buffer dirs = s.Input(tiles.dirs);
   Buffer lref_buf = s.Input(lref);
-  const char* name = "brute_force";
-  Kernel kernel = s.runtime.NewKernel(name);
-  const cl_kernel k = kernel.get();
-  const cl_mem dirs_mem = dirs.get(), lref_mem = lref_buf.get();
   const auto texel_count = static_cast<cl_uint>(s.cube.TexelCount());
   cl_int kind = 0;
   float param = 0.0f;
@@ -408,13 +377,10 @@ HostVector<float> RunBruteForce(DeviceSource::Impl& s, const ReferenceLobe& lobe
       param = static_cast<float>(lobe.exponent);
       break;
   }
-  SetArg(k, 0, texels, name);
-  SetArg(k, 1, texel_count, name);
-  SetArg(k, 2, dirs_mem, name);
-  SetArg(k, 3, lref_mem, name);
-  SetArg(k, 4, kind, name);
-  SetArg(k, 5, param, name);
-  return RunTiles(s, k, name, tiles.count(), 6, control);
+  return RunTiles(s, "brute_force", tiles.count(), control,
+                  [&](KernelLaunch& k, cl_uint first, cl_uint count, const Buffer& out) {
+                    k.Args(texels, texel_count, dirs, lref_buf, kind, param, first, count, out);
+                  });
 }
 
 }  // namespace
@@ -501,27 +467,14 @@ ShCoefficients ShProject(DeviceSource& source, int order) {
   Buffer factor_buf = s.runtime.NewBuffer(CL_MEM_READ_ONLY, factor.size() * 4, factor.data());
   const std::size_t out_floats = items * count * 3 * 8;
   Buffer out = s.runtime.NewBuffer(CL_MEM_WRITE_ONLY, out_floats * 4);
-  const char* name = "sh_project";
-  Kernel kernel = s.runtime.NewKernel(name);
-  const cl_kernel k = kernel.get();
-  for (cl_uint a = 0; a < 7; ++a) {
-    const cl_mem m = s.sh[a].get();
-    SetArg(k, a, m, name);
-  }
   const cl_uint chunk = kShChunk;
   const cl_int ord = order;
-  const cl_mem factor_mem = factor_buf.get(), out_mem = out.get();
-  SetArg(k, 7, chunk, name);
-  SetArg(k, 8, ord, name);
-  SetArg(k, 9, factor_mem, name);
-  SetArg(k, 10, out_mem, name);
-  Check(clEnqueueNDRangeKernel(s.queue.get(), k, 1, nullptr, &items, &kLocalSize, 0, nullptr,
-                               nullptr),
-        "clEnqueueNDRangeKernel", name);
+  KernelLaunch(s.runtime, "sh_project")
+      .Args(s.sh[0], s.sh[1], s.sh[2], s.sh[3], s.sh[4], s.sh[5], s.sh[6], chunk, ord, factor_buf,
+            out)
+      .Enqueue(s.queue, {items}, {}, {kLocalSize});
   std::vector<float> host(out_floats);
-  Check(clEnqueueReadBuffer(s.queue.get(), out_mem, CL_TRUE, 0, host.size() * 4, host.data(), 0,
-                            nullptr, nullptr),
-        "clEnqueueReadBuffer", name);
+  ReadBuffer(s.queue, out, host.data(), host.size() * 4, "sh_project");
   ShCoefficients sh;
   sh.order = order;
   sh.c.assign(count, {0.0, 0.0, 0.0});

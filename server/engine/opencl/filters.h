@@ -10,12 +10,12 @@
 #include <memory>
 #include <vector>
 
-#include "engine/cubemap.h"
-#include "engine/executor.h"
-#include "engine/opencl/gather_plan.h"
+#include "engine/base/executor.h"
+#include "engine/cubemap/cubemap.h"
+#include "engine/filters/reference.h"
+#include "engine/hierarchy/gather_plan.h"
+#include "engine/math/sh.h"
 #include "engine/opencl/runtime.h"
-#include "engine/reference.h"
-#include "engine/sh.h"
 
 namespace probebake::engine::opencl {
 

@@ -6,7 +6,7 @@
 #include <glm/geometric.hpp>
 #include <numbers>
 
-#include "engine/errors.h"
+#include "engine/base/errors.h"
 
 namespace probebake::engine::opencl {
 

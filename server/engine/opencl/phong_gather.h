@@ -1,11 +1,11 @@
 // The `phong` profile on OpenCL (kernels/phong_gather.cl): the spherical Phong kernel
 // max(0, r.l)^p gathered across faces over the moment pyramid of the source (gather_plan.h), the
-// hierarchical answer to the talk's "9 rectangles per face" (S25-S27): near the lobe every source
+// hierarchical answer to the talk's "9 rectangles per face" (S24): near the lobe every source
 // texel is summed, further out whole pyramid nodes with a second-order correction, and beyond the
 // angular cutoff nothing.
 //
-// Angular cutoff (ibl-math.md 4.2): theta_c = acos(epsilon^(1/p)), where the kernel has fallen to
-// epsilon times its peak; the kernel mass beyond it is epsilon^((p+1)/p) ~ epsilon of the total,
+// Angular cutoff (docs/formulas.md 4.2): theta_c = acos(epsilon^(1/p)), where the kernel has fallen
+// to epsilon times its peak; the kernel mass beyond it is epsilon^((p+1)/p) ~ epsilon of the total,
 // so dropping it moves an output by at most epsilon (max L / out) relative. Cutoffs at or beyond
 // pi/2 are no cutoff (the horizon is one already).
 //
@@ -24,10 +24,10 @@
 #include <glm/vec3.hpp>
 #include <vector>
 
-#include "engine/cubemap.h"
-#include "engine/executor.h"
+#include "engine/base/executor.h"
+#include "engine/cubemap/cubemap.h"
+#include "engine/hierarchy/gather_plan.h"
 #include "engine/opencl/filters.h"
-#include "engine/opencl/gather_plan.h"
 
 namespace probebake::engine::opencl {
 

@@ -8,7 +8,7 @@
 #include <filesystem>
 #include <set>
 
-#include "engine/kernel_sources.h"
+#include "engine/opencl/kernel_sources.h"
 
 namespace probebake::engine::opencl {
 

@@ -100,10 +100,4 @@ class Runtime {
 // Throws EngineError(kInternal) for a missing file.
 std::string ResolveKernelSource(std::string_view file);
 
-// Sets kernel argument `index` to a value (or a cl_mem buffer), naming the kernel on failure.
-template <typename T>
-void SetArg(cl_kernel kernel, cl_uint index, const T& value, std::string_view name) {
-  Check(clSetKernelArg(kernel, index, sizeof(T), &value), "clSetKernelArg", name);
-}
-
 }  // namespace probebake::engine::opencl

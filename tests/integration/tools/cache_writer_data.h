@@ -5,7 +5,7 @@
 #include <cstdint>
 #include <string>
 
-#include "engine/digest.h"
+#include "engine/base/digest.h"
 
 namespace probebake::it {
 

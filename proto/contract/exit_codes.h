@@ -1,0 +1,49 @@
+// The documented exit codes of both command lines, `probebake` and `probebaked` (README, "Exit
+// codes"), the gRPC status each stands for, and the status names both print.
+#pragma once
+
+#include <grpcpp/support/status.h>
+
+#include <string_view>
+
+namespace probebake::contract {
+
+enum ExitCode : int {
+  kExitOk = 0,
+  kExitInternal = 1,  // a bug, or the server failed (INTERNAL, UNKNOWN, ...)
+  kExitUsage = 2,     // the command line itself is wrong
+  kExitBadInput =
+      3,  // the spec or the probe is invalid (INVALID_ARGUMENT, FAILED_PRECONDITION, NOT_FOUND)
+  kExitUnavailable = 4,   // no server could be reached, or it is shutting down (UNAVAILABLE)
+  kExitCancelled = 5,     // cancelled or past its deadline (CANCELLED, DEADLINE_EXCEEDED)
+  kExitExhausted = 6,     // over a limit, or the server's queue is full (RESOURCE_EXHAUSTED)
+  kExitIo = 7,            // the outputs could not be written here
+  kExitPartialBatch = 8,  // a batch in which some probes failed and some succeeded
+};
+
+// The exit code a failed call with `code` ends a command with.
+inline ExitCode ExitCodeForStatus(grpc::StatusCode code) {
+  switch (code) {
+    case grpc::StatusCode::OK:
+      return kExitOk;
+    case grpc::StatusCode::INVALID_ARGUMENT:
+    case grpc::StatusCode::FAILED_PRECONDITION:
+    case grpc::StatusCode::NOT_FOUND:
+    case grpc::StatusCode::OUT_OF_RANGE:
+      return kExitBadInput;
+    case grpc::StatusCode::UNAVAILABLE:
+      return kExitUnavailable;
+    case grpc::StatusCode::CANCELLED:
+    case grpc::StatusCode::DEADLINE_EXCEEDED:
+      return kExitCancelled;
+    case grpc::StatusCode::RESOURCE_EXHAUSTED:
+      return kExitExhausted;
+    default:
+      return kExitInternal;
+  }
+}
+
+// "INVALID_ARGUMENT", "UNAVAILABLE", ...: the name of a status code as messages print it.
+std::string_view StatusCodeName(grpc::StatusCode code);
+
+}  // namespace probebake::contract

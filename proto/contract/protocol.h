@@ -1,0 +1,17 @@
+// Constants of the gRPC protocol that are not in the messages (service.proto), on both ends.
+#pragma once
+
+#include <cstddef>
+#include <string_view>
+
+namespace probebake::contract {
+
+// Largest blob chunk either end sends or accepts: 1 MiB (gRPC's default message limit is 4 MiB
+// with framing).
+inline constexpr std::size_t kChunkBytes = std::size_t{1} << 20;
+
+// Initial metadata of every Bake / WatchJob stream: the stream's attachment id, which the caller
+// names in CancelJobRequest.attachment.
+inline constexpr std::string_view kAttachmentMetadata = "probebake-attachment";
+
+}  // namespace probebake::contract

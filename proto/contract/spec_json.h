@@ -1,0 +1,18 @@
+// The job spec's JSON form (protobuf's JSON mapping of probebake.v1.BakeSpec), read and printed
+// the same way by both ends: unknown fields are errors.
+#pragma once
+
+#include <string>
+
+#include "contract/errors.h"
+#include "probebake/v1/spec.pb.h"
+
+namespace probebake::contract {
+
+// Throws BadInputError("spec: <what the parser said>").
+v1::BakeSpec ParseSpecJson(const std::string& json);
+
+// The spec in JSON with the proto field names (what manifests and reports record).
+std::string SpecToJson(const v1::BakeSpec& spec);
+
+}  // namespace probebake::contract

@@ -1,0 +1,131 @@
+#include "cache/cached_bake.h"
+
+#include <chrono>
+
+#include "engine/base/digest.h"
+#include "engine/base/errors.h"
+
+namespace probebake::cache {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double SecondsSince(Clock::time_point t0) {
+  return std::chrono::duration<double>(Clock::now() - t0).count();
+}
+
+std::string ManifestOf(const std::vector<CachedFile>& files) {
+  for (const CachedFile& f : files)
+    if (f.path == "manifest.json") return *f.bytes;
+  return {};
+}
+
+}  // namespace
+
+std::string BakeKey(engine::Job job, std::span<const engine::ProbeFile> probe,
+                    const engine::EngineIdentity& identity) {
+  if (probe.size() == 6 && job.input.layout == engine::Layout::kAuto)
+    job.input.layout = engine::Layout::kFaces;
+  return engine::Sha256Hex(engine::CanonicalKeyText(job, engine::ProbeDigest(probe), identity));
+}
+
+std::vector<std::string> ManifestWarnings(const std::string& manifest_json) {
+  std::vector<std::string> out;
+  const nlohmann::json m = nlohmann::json::parse(manifest_json, nullptr, false);
+  if (!m.is_object() || !m.contains("warnings") || !m["warnings"].is_array()) return out;
+  for (const nlohmann::json& w : m["warnings"])
+    if (w.is_string()) out.push_back(w.get<std::string>());
+  return out;
+}
+
+std::optional<CachedBakeResult> CachedBake::Hit(const std::string& key, bool use_cache) {
+  if (!results_ || !use_cache) return std::nullopt;
+  const auto t0 = Clock::now();
+  std::optional<std::vector<CachedFile>> files = results_->Lookup(key);
+  if (!files) return std::nullopt;
+  CachedBakeResult r;
+  r.key = key;
+  r.cache_hit = true;
+  r.outputs = std::move(*files);
+  // A hit from the shared tier whose local copy failed is in memory only: the outputs must be in
+  // the store the caller fetches from (a no-op for blobs already there).
+  if (blobs_) {
+    try {
+      for (const CachedFile& f : r.outputs) blobs_->Put(f.digest, f.bytes);
+    } catch (const engine::EngineError& e) {
+      r.warnings.push_back(std::string("cached outputs not kept for fetching: ") + e.what());
+    }
+  }
+  r.manifest_json = ManifestOf(r.outputs);
+  r.warnings = ManifestWarnings(r.manifest_json);
+  r.seconds["cache_hit"] = SecondsSince(t0);
+  return r;
+}
+
+CachedBakeResult CachedBake::Run(CachedBakeRequest request, BakeEngine& engine,
+                                 engine::JobControl& control) {
+  control.Check();
+  // A lookup with the identity known beforehand never opens the device.
+  std::string key = request.key;
+  if (results_ && request.use_cache) {
+    if (key.empty()) {
+      if (const auto identity = engine.KnownIdentity())
+        key = BakeKey(request.job, request.probe, *identity);
+    }
+    if (!key.empty()) {
+      if (auto hit = Hit(key, request.use_cache)) return std::move(*hit);
+    }
+  }
+  engine::EngineContext& context = engine.Open();
+  const std::string live_key = BakeKey(request.job, request.probe, context.identity);
+  if (live_key != key) {
+    key = live_key;
+    if (auto hit = Hit(key, request.use_cache)) return std::move(*hit);
+  }
+
+  CachedBakeResult r;
+  r.key = key;
+  auto t0 = Clock::now();
+  engine::Job job = std::move(request.job);
+  const engine::Probe probe =
+      engine::LoadProbeFiles(request.probe, job.input, request.limits, request.probe_name);
+  r.seconds["load"] = SecondsSince(t0);
+  const engine::BakeResult result = engine::Bake(probe, std::move(job), context, control);
+  for (const auto& [stage, ms] : result.timings_ms) r.seconds[stage] = ms / 1000.0;
+  if (result.key != key) {
+    throw engine::EngineError(
+        engine::ErrorCode::kInternal,
+        "the bake's key " + result.key + " differs from its cache key " + key);
+  }
+
+  t0 = Clock::now();
+  engine::BakeOutputs encoded = engine::EncodeBakeOutputs(result);
+  for (const engine::OutputFile& f : encoded.files.files()) {
+    r.outputs.push_back(
+        {f.name, BlobDigest{f.sha256, static_cast<std::int64_t>(f.bytes->size())}, f.bytes});
+  }
+  r.manifest_json = ManifestOf(r.outputs);
+  r.warnings = ManifestWarnings(r.manifest_json);
+  // Nothing is stored for a job cancelled up to here.
+  control.Check();
+  if (blobs_) {
+    for (const CachedFile& f : r.outputs) blobs_->Put(f.digest, f.bytes);
+  }
+  if (results_ && request.use_cache) {
+    // The cache is an optimisation: a result it cannot take is still a successful bake.
+    try {
+      if (results_->Store(key, r.outputs) == PutOutcome::kNondeterministic) {
+        r.warnings.push_back("key " + key +
+                             " was cached with other output bytes (non-deterministic bake); "
+                             "the cached entry is kept");
+      }
+    } catch (const engine::EngineError& e) {
+      r.warnings.push_back(std::string("result not cached: ") + e.what());
+    }
+  }
+  r.seconds["store"] = SecondsSince(t0);
+  return r;
+}
+
+}  // namespace probebake::cache

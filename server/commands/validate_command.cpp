@@ -1,0 +1,65 @@
+#include "commands/validate_command.h"
+
+#include <cstdio>
+#include <filesystem>
+#include <fstream>
+#include <memory>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "commands/probe_files.h"
+#include "engine/base/errors.h"
+#include "service/exit_codes.h"
+#include "service/spec_convert.h"
+
+namespace probebake::commands {
+
+int RunValidateCommand(const ValidateCommandOptions& options) {
+  const std::string& probe = options.probe;
+  const std::string& spec = options.spec;
+  try {
+    engine::Job job = service::ToEngineJob(service::ParseSpecJson(ReadInputText(spec, "the spec")));
+    nlohmann::json report = {{"valid", true}, {"spec", spec}};
+    if (!probe.empty()) {
+      const std::vector<engine::ProbeFile> files = ReadProbeFiles(probe, job.input, options.limits);
+      const ValidationSummary s = ValidateJob(std::move(job), files, options.limits, probe);
+      report["probe"] = {{"path", probe},
+                         {"digest", s.probe_digest},
+                         {"layout", engine::LayoutName(s.layout)},
+                         {"width", s.width},
+                         {"height", s.height},
+                         {"face_size", s.face_size},
+                         {"sanitized",
+                          {{"nan", s.sanitized.nan},
+                           {"inf", s.sanitized.inf},
+                           {"negative", s.sanitized.negative},
+                           {"clamped", s.sanitized.clamped}}}};
+      report["stages"] = engine::StageCount(s.job);
+    } else {
+      report["stages"] = engine::StageCount(job);
+    }
+    if (options.json) {
+      std::printf("%s\n", report.dump().c_str());
+    } else if (probe.empty()) {
+      std::printf("%s: valid (%d stages; no probe checked)\n", spec.c_str(),
+                  report["stages"].get<int>());
+    } else {
+      const auto& p = report["probe"];
+      std::printf("%s with %s: valid (%s %dx%d, face size %d, %d stages)\n", spec.c_str(),
+                  probe.c_str(), p["layout"].get<std::string>().c_str(), p["width"].get<int>(),
+                  p["height"].get<int>(), p["face_size"].get<int>(), report["stages"].get<int>());
+    }
+    return service::kExitOk;
+  } catch (const engine::EngineError& e) {
+    if (options.json) {
+      const nlohmann::json report = {
+          {"valid", false}, {"error", engine::ErrorCodeName(e.code())}, {"message", e.what()}};
+      std::printf("%s\n", report.dump().c_str());
+    }
+    std::fprintf(stderr, "validate: error [%s]: %s\n",
+                 std::string(engine::ErrorCodeName(e.code())).c_str(), e.what());
+    return service::ExitCodeFor(e.code());
+  }
+}
+
+}  // namespace probebake::commands

@@ -1,0 +1,342 @@
+#include "daemon/serve.h"
+
+#include <grpcpp/ext/proto_server_reflection_plugin.h>
+#include <grpcpp/grpcpp.h>
+#include <grpcpp/health_check_service_interface.h>
+#include <prometheus/exposer.h>
+#include <signal.h>
+#include <unistd.h>
+
+#include <CLI/CLI.hpp>
+#include <algorithm>
+#include <cstdio>
+#include <filesystem>
+#include <memory>
+#include <thread>
+#include <vector>
+
+#include "cache/memory_blob_store.h"
+#include "cache/redis_tier.h"
+#include "cache/result_cache.h"
+#include "contract/user_paths.h"
+#include "daemon/process.h"
+#include "engine/base/errors.h"
+#include "engine/opencl/kernel_sources.h"
+#include "engine/opencl/runtime.h"
+#include "service/engine_context.h"
+#include "service/exit_codes.h"
+#include "service/grpc_service.h"
+#include "service/job_runner.h"
+#include "service/logger.h"
+#include "service/metrics.h"
+#include "service/scheduler.h"
+
+namespace probebake::daemon {
+
+namespace {
+
+namespace fs = std::filesystem;
+using service::Logger;
+
+constexpr const char* kServiceName = "probebake.v1.ProbeBake";
+
+// One bake slot: a worker pool and the engine context that runs on it (the OpenCL runtime, if
+// any, is the process's and shared: it is thread-safe, and each bake makes its own queues).
+struct BakeSlot {
+  BakeSlot(unsigned threads, engine::opencl::Runtime* opencl)
+      : executor(threads), context(service::MakeEngineContext(executor, opencl)) {}
+  engine::Executor executor;
+  engine::EngineContext context;
+};
+
+Logger MakeLogger(const ServeConfig& config) {
+  Logger::Level level = Logger::Level::kInfo;
+  Logger::ParseLevel(config.log_level, &level);
+  return Logger(config.log_format == "json" ? Logger::Format::kJson : Logger::Format::kText, level);
+}
+
+// Where blobs live: in memory, or in the disk cache (with its result cache and optional shared
+// tier). Members are destroyed in reverse order: the shared tier before the cache whose counters
+// it uses.
+struct Stores {
+  std::unique_ptr<cache::MemoryBlobStore> memory;
+  std::unique_ptr<cache::ResultCache> results;
+  std::unique_ptr<cache::RedisTier> shared;
+  cache::BlobStore* blobs = nullptr;
+};
+
+cache::RedisTierOptions RedisOptionsOf(const ServeConfig& config) {
+  cache::RedisTierOptions redis;
+  redis.address = config.redis;
+  redis.max_blob_bytes = config.redis_max_blob_bytes;
+  redis.queue = config.redis_queue;
+  redis.timeout = std::chrono::milliseconds(config.redis_timeout_ms);
+  redis.ttl_seconds = config.redis_ttl_seconds;
+  return redis;
+}
+
+Stores OpenStores(const ServeConfig& config, Logger& logger) {
+  Stores s;
+  if (config.cache_dir.empty()) {
+    s.memory = std::make_unique<cache::MemoryBlobStore>(config.memory_store_bytes);
+    s.blobs = s.memory.get();
+    return s;
+  }
+  try {
+    s.results = std::make_unique<cache::ResultCache>(config.cache_dir, config.cache_max_bytes);
+  } catch (const engine::EngineError& e) {
+    if (!config.cache_optional) throw;
+    logger.Warn("the cache folder cannot be opened: serving from memory, without a result cache",
+                {{"cache_dir", config.cache_dir}, {"error", e.what()}});
+    s.memory = std::make_unique<cache::MemoryBlobStore>(config.memory_store_bytes);
+    s.blobs = s.memory.get();
+    return s;
+  }
+  s.blobs = &s.results->blobs();
+  if (!config.redis.empty()) {
+    // hiredis writes with write(2): a Redis that went away must be an error, not SIGPIPE.
+    ::signal(SIGPIPE, SIG_IGN);
+    s.shared = std::make_unique<cache::RedisTier>(
+        RedisOptionsOf(config), s.results->counters(),
+        [&logger](bool warning, const std::string& message, const std::string& detail) {
+          if (warning) {
+            logger.Warn(message, {{"detail", detail}});
+          } else {
+            logger.Info(message, {{"detail", detail}});
+          }
+        });
+    s.results->SetSharedTier(s.shared.get());
+  }
+  return s;
+}
+
+// The OpenCL device, with every kernel built now so the first job does not pay for it; null
+// (CPU reference) when there is none and none was asked for by name.
+std::unique_ptr<engine::opencl::Runtime> OpenDevice(const ServeConfig& config, Logger& logger) {
+  if (config.no_opencl) return nullptr;
+  engine::opencl::RuntimeConfig cl;
+  cl.platform = config.cl_platform;
+  cl.device = config.cl_device;
+  cl.cache_dir = !config.cl_cache_dir.empty() ? config.cl_cache_dir
+                 : !config.cache_dir.empty()  ? config.cache_dir + "/pocl"
+                                              : "";
+  cl = engine::opencl::WithEnvironment(cl);
+  try {
+    auto opencl = std::make_unique<engine::opencl::Runtime>(cl);
+    double build_ms = 0;
+    for (const auto& b : opencl->BuildAll()) build_ms += b.build_ms;
+    logger.Info("opencl ready", {{"device", opencl->device_name()},
+                                 {"driver", opencl->driver_version()},
+                                 {"init_ms", opencl->init_ms()},
+                                 {"build_ms", build_ms}});
+    return opencl;
+  } catch (const engine::EngineError& e) {
+    if (!cl.platform.empty() || !cl.device.empty()) throw;
+    logger.Warn("no OpenCL device: baking with the CPU reference", {{"error", e.what()}});
+    return nullptr;
+  }
+}
+
+service::ServiceInfo InfoFor(const ServeConfig& config, const std::string& version,
+                             const engine::EngineIdentity& identity, bool opencl, unsigned threads,
+                             const engine::LoadLimits& limits) {
+  service::ServiceInfo info;
+  info.version = version;
+  info.engine_version = identity.engine_version;
+  info.kernel_digest = std::string(engine::EmbeddedKernelSetDigest());
+  info.device = identity.device.empty()
+                    ? "cpu (float64 reference, " + std::to_string(threads) + " threads per bake)"
+                    : identity.device;
+  info.driver = identity.driver;
+  info.profiles = {std::string(engine::ProfileName(engine::Profile::kReference))};
+  if (opencl) {
+    info.profiles.emplace_back(engine::ProfileName(engine::Profile::kHierarchical));
+    info.profiles.emplace_back(engine::ProfileName(engine::Profile::kBruteForce));
+  }
+  info.max_blob_bytes = config.max_blob_bytes;
+  info.limits = limits;
+  return info;
+}
+
+// Starts the gRPC server on every address; fills `bound` with them ("HOST:0" with the port
+// picked). Null when an address cannot be bound.
+std::unique_ptr<grpc::Server> StartServer(const ServeConfig& config, grpc::Service& service,
+                                          Logger& logger, std::vector<std::string>& bound) {
+  grpc::EnableDefaultHealthCheckService(true);
+  grpc::reflection::InitProtoReflectionServerBuilderPlugin();
+  grpc::ServerBuilder builder;
+  std::vector<int> ports(config.listen.size(), 0);
+  for (std::size_t i = 0; i < config.listen.size(); ++i) {
+    builder.AddListeningPort(config.listen[i], grpc::InsecureServerCredentials(), &ports[i]);
+  }
+  builder.RegisterService(&service);
+  std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
+  if (!server) {
+    logger.Error("cannot listen", {{"listen", config.listen}});
+    return nullptr;
+  }
+  for (std::size_t i = 0; i < config.listen.size(); ++i) {
+    const std::string& a = config.listen[i];
+    if (a.rfind("unix:", 0) == 0) {
+      bound.push_back(a);
+    } else if (ports[i] == 0) {
+      logger.Error("cannot listen", {{"address", a}});
+      server->Shutdown();
+      return nullptr;
+    } else {
+      bound.push_back(a.substr(0, a.rfind(':') + 1) + std::to_string(ports[i]));
+    }
+  }
+  server->GetHealthCheckService()->SetServingStatus(kServiceName, true);
+  server->GetHealthCheckService()->SetServingStatus("", true);
+  return server;
+}
+
+// Serves until SIGTERM / SIGINT, or until idle for idle_exit_seconds; returns why it stopped.
+std::string ServeUntilStopped(const ServeConfig& config, service::Scheduler& scheduler,
+                              service::ActivityClock& activity) {
+  const auto idle_limit = std::chrono::duration_cast<service::Clock::duration>(
+      std::chrono::duration<double>(config.idle_exit_seconds));
+  for (;;) {
+    if (const int sig = WaitForShutdownSignal(std::chrono::milliseconds(100))) {
+      return sig == SIGTERM ? "SIGTERM" : "SIGINT";
+    }
+    scheduler.Tick();
+    if (config.idle_exit_seconds > 0 && scheduler.queued() == 0 && scheduler.running() == 0 &&
+        service::Clock::now() - activity.last() > idle_limit) {
+      return "idle";
+    }
+  }
+}
+
+// Graceful shutdown: NOT_SERVING, refuse new jobs, let running ones finish within the grace
+// period, then cancel them, let the streams deliver their last events, stop.
+void ShutDown(const ServeConfig& config, grpc::Server& server, service::Scheduler& scheduler,
+              Logger& logger, const std::string& reason) {
+  logger.Info("shutting down", {{"reason", reason},
+                                {"running", scheduler.running()},
+                                {"grace_seconds", config.shutdown_grace_seconds}});
+  server.GetHealthCheckService()->SetServingStatus(false);
+  scheduler.StopAccepting();
+  const auto grace = std::chrono::duration_cast<service::Clock::duration>(
+      std::chrono::duration<double>(config.shutdown_grace_seconds));
+  if (!scheduler.WaitIdle(service::Clock::now() + grace)) {
+    logger.Warn("grace period over: cancelling running jobs", {{"running", scheduler.running()}});
+    scheduler.CancelRunning(service::CancelReason::kShutdown);
+    scheduler.WaitIdle(service::Clock::now() + std::chrono::seconds(60));
+  }
+  server.Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
+  server.Wait();
+  scheduler.Stop();
+}
+
+}  // namespace
+
+int Serve(ServeConfig config, const std::string& version) {
+  Logger logger = MakeLogger(config);
+  try {
+    if (config.listen.empty()) config.listen.push_back("unix:" + contract::LocalSocketPath());
+    // Keep two daemons off one unix socket (the second would unlink the first's socket).
+    std::vector<std::unique_ptr<SocketLock>> locks;
+    for (const std::string& a : config.listen)
+      if (a.rfind("unix:", 0) == 0) locks.push_back(std::make_unique<SocketLock>(a.substr(5)));
+
+    if (!config.work_dir.empty()) {
+      logger.Warn("work_dir is no longer used: bakes stay in memory until they are stored",
+                  {{"work_dir", config.work_dir}});
+    }
+    Stores stores = OpenStores(config, logger);
+    auto registry = std::make_shared<prometheus::Registry>();
+    service::ServiceMetrics metrics(registry);
+    std::unique_ptr<prometheus::Exposer> exposer;
+    int metrics_port = 0;
+    if (!config.metrics_listen.empty()) {
+      exposer = std::make_unique<prometheus::Exposer>(config.metrics_listen, 1);
+      exposer->RegisterCollectable(registry);
+      const auto ports = exposer->GetListeningPorts();
+      if (!ports.empty()) metrics_port = ports.front();
+    }
+    std::shared_ptr<service::CacheMetrics> cache_metrics;
+    if (stores.results && exposer) {
+      cache_metrics = std::make_shared<service::CacheMetrics>(stores.results->counters());
+      exposer->RegisterCollectable(cache_metrics);
+    }
+
+    const std::unique_ptr<engine::opencl::Runtime> opencl = OpenDevice(config, logger);
+    const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
+    const unsigned threads = config.threads_per_bake > 0
+                                 ? config.threads_per_bake
+                                 : std::max(1u, cores / config.max_concurrent_bakes);
+    std::vector<std::unique_ptr<BakeSlot>> slots;
+    std::vector<engine::EngineContext*> contexts;
+    for (std::uint32_t i = 0; i < config.max_concurrent_bakes; ++i) {
+      slots.push_back(std::make_unique<BakeSlot>(threads, opencl.get()));
+      contexts.push_back(&slots.back()->context);
+    }
+
+    engine::LoadLimits limits;
+    limits.max_file_bytes = config.max_blob_bytes;
+    limits.max_pixels = config.max_pixels;
+    service::ActivityClock activity;
+    service::BakeJobRunner runner(*stores.blobs, limits, metrics, logger, stores.results.get());
+    service::Scheduler scheduler(
+        service::SchedulerOptions{config.max_queued_jobs, config.max_job_seconds,
+                                  config.job_retention_seconds},
+        contexts, runner, metrics, logger, activity);
+    service::ProbeBakeService service(InfoFor(config, version, slots.front()->context.identity,
+                                              opencl != nullptr, threads, limits),
+                                      *stores.blobs, scheduler, metrics, logger, activity);
+
+    std::vector<std::string> bound;
+    const std::unique_ptr<grpc::Server> server = StartServer(config, service, logger, bound);
+    if (!server) return service::kExitUnavailable;
+    logger.Info("serving", {{"listen", bound},
+                            {"metrics_port", metrics_port},
+                            {"bakes", config.max_concurrent_bakes},
+                            {"threads_per_bake", threads},
+                            {"max_queued_jobs", config.max_queued_jobs},
+                            {"store", config.cache_dir.empty() ? "memory" : config.cache_dir},
+                            {"redis", config.redis}});
+    if (!config.ready_file.empty()) {
+      WriteJsonFileAtomic(config.ready_file,
+                          {{"pid", ::getpid()}, {"listen", bound}, {"metrics_port", metrics_port}});
+    }
+
+    const std::string reason = ServeUntilStopped(config, scheduler, activity);
+    ShutDown(config, *server, scheduler, logger, reason);
+    std::error_code ec;
+    for (const std::string& a : config.listen)
+      if (a.rfind("unix:", 0) == 0) fs::remove(a.substr(5), ec);
+    if (!config.ready_file.empty()) fs::remove(config.ready_file, ec);
+    logger.Info("stopped", {{"reason", reason}});
+    return service::kExitOk;
+  } catch (const std::exception& e) {
+    logger.Error("cannot serve", {{"error", e.what()}});
+    return service::kExitUnavailable;
+  }
+}
+
+commands::Subcommand AddServeCommand(CLI::App& app, const std::string& version) {
+  CLI::App* cmd = app.add_subcommand(
+      "serve", "Serve probebake.v1.ProbeBake over gRPC (config file keys = flag names with _)");
+  auto config_file = std::make_shared<std::string>();
+  cmd->add_option("--config", *config_file, "JSON config file (flags override it)");
+  const auto apply_flags = AddServeFlags(*cmd);
+  return {cmd, [config_file, apply_flags, version] {
+            // Every thread inherits the mask, and the daemon takes SIGTERM / SIGINT synchronously
+            // (process.h).
+            BlockShutdownSignals();
+            ServeConfig config;
+            try {
+              if (!config_file->empty()) ApplyConfigFile(*config_file, config);
+              apply_flags(config);
+              CheckConfig(config);
+            } catch (const ConfigError& e) {
+              std::fprintf(stderr, "probebaked serve: %s\n", e.what());
+              return int{service::kExitUsage};
+            }
+            return Serve(std::move(config), version);
+          }};
+}
+
+}  // namespace probebake::daemon

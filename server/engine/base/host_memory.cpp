@@ -1,0 +1,40 @@
+#include "engine/base/host_memory.h"
+
+#include <sys/mman.h>
+
+#include <cstdint>
+
+namespace probebake::engine::opencl {
+
+namespace {
+std::size_t Rounded(std::size_t bytes) { return (bytes + kHugePage - 1) / kHugePage * kHugePage; }
+}  // namespace
+
+void* AllocateHost(std::size_t bytes) {
+  if (bytes < kHugeThreshold) return ::operator new (bytes, std::align_val_t{kSmallAlignment});
+  // Over-map by one huge page and trim to a 2 MiB-aligned block of the rounded size.
+  const std::size_t size = Rounded(bytes);
+  void* raw =
+      ::mmap(nullptr, size + kHugePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
+  if (raw == MAP_FAILED) throw std::bad_alloc();
+  char* base = static_cast<char*>(raw);
+  char* aligned = reinterpret_cast<char*>((reinterpret_cast<std::uintptr_t>(base) + kHugePage - 1) /
+                                          kHugePage * kHugePage);
+  if (aligned > base) ::munmap(base, static_cast<std::size_t>(aligned - base));
+  char* end = aligned + size;
+  char* raw_end = base + size + kHugePage;
+  if (raw_end > end) ::munmap(end, static_cast<std::size_t>(raw_end - end));
+  ::madvise(aligned, size, MADV_HUGEPAGE);
+  return aligned;
+}
+
+void FreeHost(void* p, std::size_t bytes) noexcept {
+  if (!p) return;
+  if (bytes < kHugeThreshold) {
+    ::operator delete (p, std::align_val_t{kSmallAlignment});
+    return;
+  }
+  ::munmap(p, Rounded(bytes));
+}
+
+}  // namespace probebake::engine::opencl

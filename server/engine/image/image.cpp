@@ -1,0 +1,205 @@
+#include "engine/image/image.h"
+
+#include <Imath/ImathBox.h>
+#include <OpenEXR/ImfCheckFile.h>
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <cmath>
+#include <cstring>
+#include <fstream>
+#include <memory>
+#include <mutex>
+
+#include "engine/base/errors.h"
+#include "engine/base/output_files.h"
+
+namespace probebake::engine {
+
+namespace {
+
+void ConfigureOiioOnce() {
+  static std::once_flag once;
+  std::call_once(once, [] {
+    // Never guess a reader from content the format check did not accept.
+    OIIO::attribute("try_all_readers", 0);
+    // Decoding threads are ours to schedule (one Executor per process).
+    OIIO::attribute("threads", 1);
+    OIIO::attribute("exr_threads", 1);
+  });
+}
+
+}  // namespace
+
+ImageFormat DetectImageFormat(std::span<const std::byte> bytes) {
+  static constexpr unsigned char kExrMagic[4] = {0x76, 0x2f, 0x31, 0x01};
+  if (bytes.size() >= 4 && std::memcmp(bytes.data(), kExrMagic, 4) == 0) {
+    return ImageFormat::kOpenExr;
+  }
+  // Radiance files start with "#?RADIANCE" or "#?RGBE" (some writers put another program name).
+  if (bytes.size() >= 2 && static_cast<char>(bytes[0]) == '#' &&
+      static_cast<char>(bytes[1]) == '?') {
+    return ImageFormat::kRadianceHdr;
+  }
+  return ImageFormat::kUnknown;
+}
+
+std::vector<std::byte> ReadFileBytes(const std::string& path, const LoadLimits& limits) {
+  std::ifstream in(path, std::ios::binary | std::ios::ate);
+  if (!in) throw EngineError(ErrorCode::kUnreadableInput, path + ": cannot open file");
+  const std::streamoff size = in.tellg();
+  if (size < 0) throw EngineError(ErrorCode::kUnreadableInput, path + ": cannot read file size");
+  if (size > limits.max_file_bytes) {
+    throw EngineError(ErrorCode::kLimitExceeded, path + ": file is " + std::to_string(size) +
+                                                     " bytes, over the limit of " +
+                                                     std::to_string(limits.max_file_bytes));
+  }
+  std::vector<std::byte> bytes(static_cast<std::size_t>(size));
+  in.seekg(0);
+  if (!in.read(reinterpret_cast<char*>(bytes.data()), size)) {
+    throw EngineError(ErrorCode::kUnreadableInput, path + ": read failed");
+  }
+  return bytes;
+}
+
+Image DecodeImage(std::span<const std::byte> bytes, const LoadLimits& limits,
+                  const std::string& name) {
+  ConfigureOiioOnce();
+  if (static_cast<std::int64_t>(bytes.size()) > limits.max_file_bytes) {
+    throw EngineError(ErrorCode::kLimitExceeded, name + ": " + std::to_string(bytes.size()) +
+                                                     " bytes, over the limit of " +
+                                                     std::to_string(limits.max_file_bytes));
+  }
+  const ImageFormat format = DetectImageFormat(bytes);
+  if (format == ImageFormat::kUnknown) {
+    throw EngineError(ErrorCode::kUnsupportedFormat,
+                      name + ": not an OpenEXR or Radiance HDR file (unrecognised magic bytes)");
+  }
+  if (format == ImageFormat::kOpenExr) {
+    // The OSS-Fuzz entry point of OpenEXR: walks the whole file with memory and time limits, so
+    // corrupt or hostile headers are refused before the real decoder sees them.
+    if (Imf::checkOpenEXRFile(reinterpret_cast<const char*>(bytes.data()), bytes.size(),
+                              /*reduceMemory=*/true, /*reduceTime=*/true)) {
+      throw EngineError(ErrorCode::kMalformedInput,
+                        name + ": OpenEXR file is corrupt, truncated or too large to decode");
+    }
+  }
+  const char* reader = format == ImageFormat::kOpenExr ? "openexr" : "hdr";
+  auto in = OIIO::ImageInput::create(reader);
+  if (!in) throw EngineError(ErrorCode::kInternal, std::string("no OpenImageIO reader ") + reader);
+  OIIO::Filesystem::IOMemReader proxy(const_cast<std::byte*>(bytes.data()), bytes.size());
+  OIIO::ImageSpec config;
+  OIIO::ImageSpec spec;
+  if (!in->supports("ioproxy") || !in->set_ioproxy(&proxy) || !in->open(name, spec, config)) {
+    std::string err = in->geterror();
+    throw EngineError(ErrorCode::kMalformedInput,
+                      name + ": cannot decode header" + (err.empty() ? "" : ": " + err));
+  }
+  const int w = spec.width, h = spec.height, nc = spec.nchannels;
+  if (w <= 0 || h <= 0 || nc <= 0) {
+    throw EngineError(ErrorCode::kMalformedInput, name + ": empty image");
+  }
+  const std::int64_t decoded_bytes = static_cast<std::int64_t>(w) * h * nc * 4;
+  if (w > limits.max_width || h > limits.max_height ||
+      static_cast<std::int64_t>(w) * h > limits.max_pixels || nc > limits.max_channels ||
+      decoded_bytes > limits.max_decoded_bytes) {
+    throw EngineError(
+        ErrorCode::kLimitExceeded,
+        name + ": " + std::to_string(w) + "x" + std::to_string(h) + " with " + std::to_string(nc) +
+            " channels is over the limits (" + std::to_string(limits.max_width) + "x" +
+            std::to_string(limits.max_height) + ", " + std::to_string(limits.max_pixels) +
+            " pixels, " + std::to_string(limits.max_channels) + " channels, " +
+            std::to_string(limits.max_decoded_bytes) + " decoded bytes; this one needs " +
+            std::to_string(decoded_bytes) + ")");
+  }
+  // Pick R, G, B by name when present, else the first three (grey for 1-2 channels).
+  int ch[3] = {0, std::min(1, nc - 1), std::min(2, nc - 1)};
+  if (nc < 3) ch[1] = ch[2] = 0;
+  for (int c = 0; c < nc; ++c) {
+    const std::string& cn = spec.channelnames[c];
+    if (cn == "R" || cn == "r") ch[0] = c;
+    if (cn == "G" || cn == "g") ch[1] = c;
+    if (cn == "B" || cn == "b") ch[2] = c;
+  }
+  std::vector<float> all(static_cast<std::size_t>(w) * h * nc);
+  if (!in->read_image(0, 0, 0, nc, OIIO::TypeDesc::FLOAT, all.data())) {
+    std::string err = in->geterror();
+    throw EngineError(ErrorCode::kMalformedInput,
+                      name + ": cannot decode pixels" + (err.empty() ? "" : ": " + err));
+  }
+  in->close();
+  Image img;
+  img.width = w;
+  img.height = h;
+  img.rgb.resize(static_cast<std::size_t>(w) * h * 3);
+  for (std::size_t p = 0; p < static_cast<std::size_t>(w) * h; ++p)
+    for (int c = 0; c < 3; ++c) img.rgb[p * 3 + c] = all[p * nc + ch[c]];
+  return img;
+}
+
+Image ReadImageFile(const std::string& path, const LoadLimits& limits) {
+  const std::vector<std::byte> bytes = ReadFileBytes(path, limits);
+  return DecodeImage(bytes, limits, path);
+}
+
+float ClampToHalfRange(float v, std::int64_t& clamped) {
+  if (v > kHalfMax) {
+    ++clamped;
+    return kHalfMax;
+  }
+  if (v < -kHalfMax) {
+    ++clamped;
+    return -kHalfMax;
+  }
+  return v;
+}
+
+std::string EncodeExr(int width, int height, std::span<const float> rgb, PixelType pixel,
+                      std::int64_t* clamped_out) {
+  ConfigureOiioOnce();
+  std::int64_t clamped = 0;
+  std::vector<float> clamped_copy;
+  std::span<const float> data = rgb;
+  if (pixel == PixelType::kHalf) {
+    clamped_copy.assign(rgb.begin(), rgb.end());
+    for (float& v : clamped_copy) v = ClampToHalfRange(v, clamped);
+    data = clamped_copy;
+  }
+  OIIO::ImageSpec spec(width, height, 3,
+                       pixel == PixelType::kHalf ? OIIO::TypeDesc::HALF : OIIO::TypeDesc::FLOAT);
+  spec.attribute("compression", "zip");
+  spec.attribute("Software", "probebake");
+  // OIIO stamps the time of writing as capDate unless DateTime is set; outputs must be
+  // reproducible byte for byte (equal cache keys, equal bytes), so no capture date is recorded.
+  spec.attribute("DateTime", "");
+  // Encoded in memory (OIIO's IOProxy): the same bytes as a file written by OpenEXR.
+  std::vector<unsigned char> bytes;
+  OIIO::Filesystem::IOVecOutput proxy(bytes);
+  auto out = OIIO::ImageOutput::create("openexr");
+  if (!out || !out->set_ioproxy(&proxy) || !out->open("output.exr", spec)) {
+    throw EngineError(ErrorCode::kInternal,
+                      "EXR encoder: cannot open" + (out ? ": " + out->geterror() : std::string()));
+  }
+  if (!out->write_image(OIIO::TypeDesc::FLOAT, data.data()) || !out->close()) {
+    throw EngineError(ErrorCode::kInternal, "EXR encoder: " + out->geterror());
+  }
+  if (clamped_out) *clamped_out = clamped;
+  return std::string(bytes.begin(), bytes.end());
+}
+
+std::int64_t WriteExr(const std::string& path, int width, int height, std::span<const float> rgb,
+                      PixelType pixel) {
+  std::int64_t clamped = 0;
+  WriteFileBytes(path, EncodeExr(width, height, rgb, pixel, &clamped));
+  return clamped;
+}
+
+std::int64_t AddCubeExr(OutputFiles& out, const std::string& name, const CubeMap& cube,
+                        PixelType pixel) {
+  std::int64_t clamped = 0;
+  out.Add(name, EncodeExr(cube.size, 6 * cube.size, cube.texels, pixel, &clamped));
+  return clamped;
+}
+
+}  // namespace probebake::engine

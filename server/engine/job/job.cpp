@@ -1,0 +1,256 @@
+#include "engine/job/job.h"
+
+#include <algorithm>
+#include <cmath>
+
+#include "engine/base/errors.h"
+#include "engine/math/shininess.h"
+
+namespace probebake::engine {
+
+std::string_view LayoutName(Layout v) {
+  switch (v) {
+    case Layout::kAuto:
+      return "auto";
+    case Layout::kLatLong:
+      return "latlong";
+    case Layout::kCubeStack:
+      return "cube_stack";
+    case Layout::kCrossH:
+      return "cross_h";
+    case Layout::kCrossV:
+      return "cross_v";
+    case Layout::kFaces:
+      return "faces";
+  }
+  return "?";
+}
+std::string_view LobeName(Lobe v) {
+  switch (v) {
+    case Lobe::kGgx:
+      return "ggx";
+    case Lobe::kPhong:
+      return "phong";
+    case Lobe::kBlinn:
+      return "blinn";
+  }
+  return "?";
+}
+std::string_view ProfileName(Profile v) {
+  switch (v) {
+    case Profile::kDefault:
+      return "default";
+    case Profile::kReference:
+      return "reference";
+    case Profile::kHierarchical:
+      return "hierarchical";
+    case Profile::kBruteForce:
+      return "brute_force";
+    case Profile::kPhong:
+      return "phong";
+    case Profile::kBentPhong:
+      return "bent_phong";
+    case Profile::kBox:
+      return "box";
+    case Profile::kGaussian:
+      return "gaussian";
+  }
+  return "?";
+}
+std::string_view EdgeFixupName(EdgeFixup v) {
+  switch (v) {
+    case EdgeFixup::kNone:
+      return "none";
+    case EdgeFixup::kBlend:
+      return "blend";
+    case EdgeFixup::kBlend2:
+      return "blend2";
+    case EdgeFixup::kBent:
+      return "bent";
+    case EdgeFixup::kWarp:
+      return "warp";
+  }
+  return "?";
+}
+std::string_view PixelTypeName(PixelType v) { return v == PixelType::kHalf ? "half" : "float"; }
+std::string_view ShWindowName(ShWindow v) {
+  switch (v) {
+    case ShWindow::kNone:
+      return "none";
+    case ShWindow::kHanning:
+      return "hanning";
+    case ShWindow::kLanczos:
+      return "lanczos";
+  }
+  return "?";
+}
+std::string_view SanitizePolicyName(SanitizePolicy v) {
+  return v == SanitizePolicy::kStrict ? "strict" : "clamp";
+}
+
+double BlinnToPhongExponent(double shininess) { return FittedPhongExponentForBlinn(shininess); }
+
+double GgxEquivalentPhongExponent(double alpha) {
+  const double a2 = std::max(alpha * alpha, 1e-12);
+  return std::max(0.0, (2.0 / a2 - 2.0) / 4.0);
+}
+
+int LevelSizeForExponent(double p, int max_size) {
+  const double want = 4.0 * std::sqrt(std::max(p, 0.0));
+  int size = 1;
+  while (size < want && size < max_size) size *= 2;
+  return std::clamp(size, 1, max_size);
+}
+
+bool NeedsOpenCl(Profile p) {
+  return p == Profile::kHierarchical || p == Profile::kBruteForce || p == Profile::kPhong ||
+         p == Profile::kBentPhong;
+}
+
+bool IsPhongFamily(Profile p) {
+  return p == Profile::kPhong || p == Profile::kBentPhong || p == Profile::kBox ||
+         p == Profile::kGaussian;
+}
+
+Profile DefaultSpecularProfile(Lobe lobe, bool opencl) {
+  if (!opencl) return Profile::kReference;
+  return lobe == Lobe::kGgx ? Profile::kHierarchical : Profile::kPhong;
+}
+
+bool PhongLevelIsMirror(double exponent, int top_size) {
+  return exponent > static_cast<double>(top_size) * static_cast<double>(top_size);
+}
+
+int BoxLevelSizeForExponent(double p, int max_size) {
+  const double want = std::round(0.5 * std::log2(std::max(p, 1.0)));
+  const int e = static_cast<int>(std::clamp(want, 0.0, 30.0));
+  return std::clamp(1 << e, 1, max_size);
+}
+
+namespace {
+
+void RequireDevice(Profile p, bool opencl, const char* field) {
+  if (NeedsOpenCl(p) && !opencl) {
+    throw EngineError(ErrorCode::kDevice,
+                      std::string(field) + ": \"" + std::string(ProfileName(p)) +
+                          "\" runs on OpenCL, and no OpenCL device is configured");
+  }
+}
+
+}  // namespace
+
+int StageCount(const Job& job) {
+  return (job.irradiance ? 1 : 0) + (job.sh ? 1 : 0) +
+         (job.specular ? static_cast<int>(job.specular->levels.size()) : 0);
+}
+
+void Resolve(Job& job, int probe_face_size, bool opencl) {
+  if (!job.input.face_size) job.input.face_size = probe_face_size;
+  CheckPreviewJob(job, opencl);
+  if (job.irradiance) {
+    if (job.irradiance->profile == Profile::kDefault) {
+      job.irradiance->profile = opencl ? Profile::kHierarchical : Profile::kReference;
+    }
+    if (IsPhongFamily(job.irradiance->profile)) {
+      throw EngineError(ErrorCode::kInvalidSpec,
+                        "irradiance.profile: \"" +
+                            std::string(ProfileName(job.irradiance->profile)) +
+                            "\" is a specular Phong profile (use reference, hierarchical or "
+                            "brute_force)");
+    }
+    RequireDevice(job.irradiance->profile, opencl, "irradiance.profile");
+  }
+  if (job.sh && !job.sh->window_width) job.sh->window_width = job.sh->order;
+  if (!job.specular) return;
+  SpecularJob& spec = *job.specular;
+  if (spec.profile == Profile::kDefault) spec.profile = DefaultSpecularProfile(spec.lobe, opencl);
+  if (IsPhongFamily(spec.profile) && spec.lobe == Lobe::kGgx) {
+    throw EngineError(ErrorCode::kInvalidSpec,
+                      "specular.profile: \"" + std::string(ProfileName(spec.profile)) +
+                          "\" filters the phong and blinn lobes only (lobe is \"ggx\")");
+  }
+  if (spec.profile == Profile::kBentPhong &&
+      (spec.edge_fixup == EdgeFixup::kBent || spec.edge_fixup == EdgeFixup::kWarp)) {
+    throw EngineError(ErrorCode::kInvalidSpec,
+                      "specular.edge_fixup: \"" + std::string(EdgeFixupName(spec.edge_fixup)) +
+                          "\" moves the output directions, which \"bent_phong\" already bends "
+                          "(use none, blend or blend2 with it)");
+  }
+  if (spec.profile == Profile::kHierarchical && spec.lobe != Lobe::kGgx) {
+    throw EngineError(ErrorCode::kInvalidSpec,
+                      "specular.profile: \"hierarchical\" filters the ggx lobe only (lobe is \"" +
+                          std::string(LobeName(spec.lobe)) + "\")");
+  }
+  RequireDevice(spec.profile, opencl, "specular.profile");
+  if (spec.profile == Profile::kPhong || spec.profile == Profile::kBentPhong) {
+    if (!spec.cutoff_epsilon) spec.cutoff_epsilon = kDefaultPhongCutoffEpsilon;
+  } else {
+    spec.cutoff_epsilon.reset();
+  }
+  if (!spec.size) spec.size = probe_face_size;
+  const int max_size = *spec.size;
+  for (std::size_t i = 0; i < spec.levels.size(); ++i) {
+    SpecularLevelJob& level = spec.levels[i];
+    const std::string field = "specular.levels[" + std::to_string(i) + "]";
+    LevelKernel k;
+    double p_equiv = 0.0;
+    switch (spec.lobe) {
+      case Lobe::kGgx:
+        if (!level.roughness || level.exponent || level.shininess) {
+          throw EngineError(ErrorCode::kInvalidSpec,
+                            field + ": a ggx level gives `roughness` (and nothing else)");
+        }
+        k.roughness = *level.roughness;
+        k.alpha = k.roughness * k.roughness;
+        k.type = k.alpha == 0.0 ? LevelKernel::Type::kMirror : LevelKernel::Type::kGgx;
+        p_equiv = GgxEquivalentPhongExponent(k.alpha);
+        break;
+      case Lobe::kPhong:
+        if (!level.exponent || level.roughness || level.shininess) {
+          throw EngineError(ErrorCode::kInvalidSpec,
+                            field + ": a phong level gives `exponent` (and nothing else)");
+        }
+        k.type = LevelKernel::Type::kPhong;
+        k.exponent = *level.exponent;
+        p_equiv = k.exponent;
+        break;
+      case Lobe::kBlinn:
+        if (!level.shininess || level.roughness || level.exponent) {
+          throw EngineError(ErrorCode::kInvalidSpec,
+                            field + ": a blinn level gives `shininess` (and nothing else)");
+        }
+        k.type = LevelKernel::Type::kPhong;
+        k.shininess = *level.shininess;
+        k.exponent = BlinnToPhongExponent(*level.shininess);
+        p_equiv = k.exponent;
+        break;
+    }
+    const bool fast_phong = IsPhongFamily(spec.profile);
+    if (fast_phong && PhongLevelIsMirror(k.exponent, max_size)) k.type = LevelKernel::Type::kMirror;
+    level.kernel = k;
+    if (!level.size && spec.profile == Profile::kBox && k.type == LevelKernel::Type::kPhong) {
+      level.size = BoxLevelSizeForExponent(p_equiv, max_size);
+    }
+    if (!level.size) {
+      level.size =
+          k.type == LevelKernel::Type::kMirror ? max_size : LevelSizeForExponent(p_equiv, max_size);
+    }
+  }
+}
+
+void CheckPreviewJob(const Job& job, bool opencl) {
+  if (!job.preview) return;
+  ValidatePreview(*job.preview);
+  if (!job.specular || job.specular->lobe != Lobe::kGgx || job.specular->levels.empty()) {
+    throw EngineError(ErrorCode::kInvalidSpec,
+                      "preview: needs a specular section with lobe \"ggx\" and at least one level "
+                      "(the preview lights GGX spheres with the specular levels)");
+  }
+  if (!opencl) {
+    throw EngineError(ErrorCode::kDevice,
+                      "preview: renders on OpenCL, and there is no OpenCL device (Debian: "
+                      "pocl-opencl-icd)");
+  }
+}
+
+}  // namespace probebake::engine

@@ -1,0 +1,67 @@
+#include "engine/job/preview_job.h"
+
+#include "engine/base/errors.h"
+#include "engine/base/exact_number.h"
+
+namespace probebake::engine {
+
+namespace {
+std::string List(const std::vector<double>& v) {
+  std::string s;
+  for (std::size_t i = 0; i < v.size(); ++i) s += (i ? "," : "") + ExactNumber(v[i]);
+  return s;
+}
+void Fail(const std::string& field, const std::string& what) {
+  throw EngineError(ErrorCode::kInvalidSpec, "preview." + field + ": " + what);
+}
+}  // namespace
+
+void ValidatePreview(const PreviewJob& p) {
+  if (p.roughness.empty()) Fail("roughness", "needs at least one value");
+  for (double r : p.roughness)
+    if (!(r > 0.0 && r <= 1.0)) Fail("roughness", "each value must be in (0, 1], got " + ExactNumber(r));
+  if (p.metalness.empty()) Fail("metalness", "needs at least one value");
+  for (double m : p.metalness)
+    if (!(m >= 0.0 && m <= 1.0)) Fail("metalness", "each value must be in [0, 1], got " + ExactNumber(m));
+  for (double c : p.base_color)
+    if (!(c >= 0.0 && c <= 1.0))
+      Fail("base_color", "each channel must be in [0, 1], got " + ExactNumber(c));
+  if (!p.ao.empty() && p.ao.size() != p.roughness.size())
+    Fail("ao", "needs one value per roughness column (" + std::to_string(p.roughness.size()) +
+                   "), got " + std::to_string(p.ao.size()));
+  for (double a : p.ao)
+    if (!(a > 0.0 && a <= 1.0)) Fail("ao", "each value must be in (0, 1], got " + ExactNumber(a));
+  if (!(p.ao_roughness > 0.0 && p.ao_roughness <= 1.0))
+    Fail("ao_roughness", "must be in (0, 1], got " + ExactNumber(p.ao_roughness));
+  if (p.sphere_size < 4 || p.sphere_size > kMaxPreviewSphereSize)
+    Fail("sphere_size", "must be in [4, " + std::to_string(kMaxPreviewSphereSize) + "], got " +
+                            std::to_string(p.sphere_size));
+  const std::size_t spheres = p.roughness.size() * (p.metalness.size() + (p.ao_row ? 1 : 0));
+  if (spheres > kMaxPreviewSpheres)
+    Fail("roughness", "the grid has " + std::to_string(spheres) + " spheres, at most " +
+                          std::to_string(kMaxPreviewSpheres));
+  if (p.truth_face_size < 16 || p.truth_face_size > 512 ||
+      (p.truth_face_size & (p.truth_face_size - 1)) != 0)
+    Fail("truth_face_size",
+         "must be a power of two in [16, 512], got " + std::to_string(p.truth_face_size));
+}
+
+std::string PreviewKeyText(const PreviewJob& p) {
+  std::string t;
+  const auto line = [&t](const char* k, const std::string& v) {
+    t += std::string("preview.") + k + "=" + v + "\n";
+  };
+  line("roughness", List(p.roughness));
+  line("metalness", List(p.metalness));
+  line("base_color", List({p.base_color[0], p.base_color[1], p.base_color[2]}));
+  line("ao_row", p.ao_row ? "true" : "false");
+  if (p.ao_row) {
+    line("ao", p.ao.empty() ? "auto" : List(p.ao));
+    line("ao_roughness", ExactNumber(p.ao_roughness));
+  }
+  line("sphere_size", std::to_string(p.sphere_size));
+  line("truth_face_size", std::to_string(p.truth_face_size));
+  return t;
+}
+
+}  // namespace probebake::engine

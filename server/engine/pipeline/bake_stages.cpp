@@ -1,0 +1,241 @@
+#include "engine/pipeline/bake_stages.h"
+
+#include <chrono>
+
+#include "engine/base/digest.h"
+#include "engine/base/errors.h"
+#include "engine/filters/reference.h"
+#include "engine/opencl/filters.h"
+#include "engine/opencl/runtime.h"
+#include "engine/pipeline/canonical_key.h"
+#include "engine/pipeline/phong_bake.h"
+
+namespace probebake::engine {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+CubeMap MirrorLevel(const CubeMap& source, int size, std::size_t index) {
+  if (size > source.size || source.size % size != 0) {
+    throw EngineError(ErrorCode::kInvalidSpec,
+                      "specular.levels[" + std::to_string(index) +
+                          "].size: a mirror level's size " + std::to_string(size) +
+                          " must divide the probe's face size " + std::to_string(source.size));
+  }
+  return ReduceTo(source, size);
+}
+
+// Parameters of the OpenCL profiles: the measured defaults (docs/opencl.md). They decide output
+// bytes, so they are constants of the engine version, not per-bake options.
+struct OpenClOptions {
+  opencl::GgxPlanOptions ggx;
+  opencl::IrradiancePlanOptions irradiance;
+  int error_samples = 32;  // texels per approximate output measured against brute_force
+};
+
+// Documented bounds of the OpenCL profiles (README, "Profiles"; each is the limit a unit test
+// enforces on the probes and the hard cases, and the benchmark measures on 256-face probes).
+constexpr double kHierarchicalGgxBound = 5e-3;
+constexpr double kHierarchicalIrradianceBound = 1e-3;
+constexpr double kBruteForceBound = 1e-4;
+constexpr double kShBound = 1e-6;
+
+// `count` output texels spread over the cube by a fixed generator (the same for every bake of
+// the same size, so the manifest is reproducible).
+// Measures `out` against the float32 brute force (the reference definition, which matches the
+// float64 reference to kBruteForceBound) on sampled texels.
+ErrorEstimate MeasureAgainstBruteForce(opencl::DeviceSource& device, const ReferenceLobe& lobe,
+                                       const CubeMap& out, int samples, double bound,
+                                       const char* bound_source) {
+  ErrorEstimate e;
+  e.against = "brute_force: the reference definition in float32 on OpenCL (within 1e-4 of it)";
+  e.bound = bound;
+  e.bound_source = bound_source;
+  if (samples <= 0) return e;
+  const std::vector<std::size_t> texels = ErrorSampleTexels(out.size, samples);
+  const std::vector<glm::dvec3> all = CubeDirections(out.size);
+  std::vector<glm::dvec3> dirs;
+  for (std::size_t t : texels) dirs.push_back(all[t]);
+  ScoreSampledTexels(out, texels, opencl::BruteForceAt(device, lobe, dirs), e);
+  return e;
+}
+
+ErrorEstimate StaticEstimate(const char* metric, double bound, const char* against,
+                             const char* source) {
+  ErrorEstimate e;
+  e.metric = metric;
+  e.bound = bound;
+  e.against = against;
+  e.bound_source = source;
+  return e;
+}
+
+// Renders job.preview from `result`'s outputs and the probe into result.preview, timing it as
+// result.timings_ms["preview"].
+void RenderBakePreview(const Probe& probe, const Job& job, BakeResult& result,
+                       EngineContext& context, JobControl& control) {
+  const auto t0 = Clock::now();
+  CheckPreviewJob(job, context.opencl != nullptr);
+  PreviewInputs in;
+  in.source = &probe.cube;
+  for (const SpecularLevelResult& l : result.specular) {
+    in.levels.push_back(
+        {&l.cube, l.kernel.type == LevelKernel::Type::kMirror ? 0.0 : l.kernel.roughness});
+  }
+  if (result.irradiance) in.irradiance = &*result.irradiance;
+  if (result.sh) in.sh = &*result.sh;
+  result.preview = RenderPreview(*job.preview, in, *context.opencl, context.executor, control);
+  result.timings_ms["preview"] = MsSince(t0);
+}
+
+}  // namespace
+
+BakeResult BakeStages(const Probe& probe, Job job, EngineContext& context, JobControl& control) {
+  Executor& executor = context.executor;
+  const EngineIdentity& identity = context.identity;
+  // The key encodes the job as requested (before the probe's defaults are filled in), so a cache
+  // can compute it from the input bytes without decoding the probe.
+  const std::string key = Sha256Hex(CanonicalKeyText(job, probe.digest, identity));
+  Resolve(job, probe.cube.size, context.opencl != nullptr);
+  BakeResult result;
+  result.probe_digest = probe.digest;
+  result.layout = probe.layout;
+  result.probe_width = probe.width;
+  result.probe_height = probe.height;
+  result.face_size = probe.cube.size;
+  result.sanitized = probe.sanitized;
+  result.key = key;
+
+  const int stages = StageCount(job);
+  int stage = 0;
+  control.Check();
+  auto t0 = Clock::now();
+  // The CPU reference's float64 texel arrays, only when a reference output needs them.
+  bool specular_filtered = false;
+  if (job.specular) {
+    for (const SpecularLevelJob& l : job.specular->levels)
+      specular_filtered |= l.kernel.type != LevelKernel::Type::kMirror;
+  }
+  const bool reference =
+      (job.irradiance && job.irradiance->profile == Profile::kReference) ||
+      (job.specular && specular_filtered && job.specular->profile == Profile::kReference) ||
+      (job.sh && !context.opencl);
+  SourceTexels source;
+  if (reference) source = MakeSourceTexels(probe.cube);
+  const OpenClOptions cl;
+  std::optional<opencl::DeviceSource> device;
+  if (context.opencl &&
+      (job.sh || (job.irradiance && NeedsOpenCl(job.irradiance->profile)) ||
+       (job.specular && specular_filtered && NeedsOpenCl(job.specular->profile)))) {
+    const bool irradiance = job.irradiance && job.irradiance->profile == Profile::kHierarchical;
+    device.emplace(*context.opencl, probe.cube, executor,
+                   irradiance ? cl.irradiance.terminator_face : 0);
+  }
+  result.timings_ms["prepare"] = MsSince(t0);
+  double estimate_ms = 0.0;
+
+  if (job.irradiance) {
+    t0 = Clock::now();
+    ++stage;
+    control.Progress("irradiance", stage, stages, 0.0);
+    const ReferenceLobe lobe{ReferenceKernel::kCosine};
+    const int size = job.irradiance->size;
+    switch (job.irradiance->profile) {
+      case Profile::kHierarchical: {
+        result.irradiance = opencl::IrradianceGather(*device, size, cl.irradiance, control);
+        const auto te = Clock::now();
+        result.irradiance_error = MeasureAgainstBruteForce(
+            *device, lobe, *result.irradiance, cl.error_samples, kHierarchicalIrradianceBound,
+            "tests/unit/opencl_irradiance_test.cpp");
+        estimate_ms += MsSince(te);
+        break;
+      }
+      case Profile::kBruteForce:
+        result.irradiance = opencl::BruteForceCube(*device, lobe, size, control);
+        result.irradiance_error = StaticEstimate("relative_rms", kBruteForceBound, "reference",
+                                                 "tests/unit/opencl_brute_force_test.cpp");
+        break;
+      default:
+        result.irradiance =
+            ReferenceFilterCube(source, lobe, size, executor, control, "irradiance", stage, stages);
+        break;
+    }
+    result.timings_ms["irradiance"] = MsSince(t0);
+  }
+  if (job.sh) {
+    t0 = Clock::now();
+    ++stage;
+    control.Progress("sh", stage, stages, 0.0);
+    ShCoefficients sh;
+    if (device) {
+      sh = opencl::ShProject(*device, job.sh->order);
+      result.sh_error = StaticEstimate("max_abs_error_over_L00", kShBound, "reference",
+                                       "tests/unit/opencl_sh_test.cpp");
+    } else {
+      sh = ReferenceShProject(source, job.sh->order, executor);
+    }
+    const double width = job.sh->window_width.value_or(job.sh->order);
+    for (int l = 0; l < sh.order; ++l) {
+      const double w = ShWindowFactor(job.sh->window, width, l);
+      for (int m = -l; m <= l; ++m)
+        for (double& v : sh.c[l * (l + 1) + m]) v *= w;
+    }
+    result.sh = std::move(sh);
+    result.timings_ms["sh"] = MsSince(t0);
+  }
+  if (job.specular) {
+    t0 = Clock::now();
+    for (std::size_t i = 0; i < job.specular->levels.size(); ++i) {
+      const SpecularLevelJob& level = job.specular->levels[i];
+      ++stage;
+      control.Check();
+      control.Progress("specular", stage, stages, 0.0);
+      SpecularLevelResult lr;
+      lr.kernel = level.kernel;
+      const ReferenceLobe lobe = LobeForLevel(level.kernel);
+      if (HandlesSpecularLevel(*job.specular)) {  // phong_bake.h
+        const LevelFilterContext lc{probe.cube,
+                                    reference ? &source : nullptr,
+                                    device ? &*device : nullptr,
+                                    executor,
+                                    control,
+                                    stage,
+                                    stages,
+                                    i};
+        LevelFilterResult fr = FilterSpecularLevel(*job.specular, level, lc);
+        lr.cube = std::move(fr.cube);
+        lr.error_estimate = std::move(fr.error_estimate);
+      } else if (level.kernel.type == LevelKernel::Type::kMirror) {
+        lr.cube = MirrorLevel(probe.cube, *level.size, i);
+      } else if (job.specular->profile == Profile::kHierarchical) {
+        lr.cube = opencl::GgxGather(*device, level.kernel.alpha, *level.size, cl.ggx, control);
+        const auto te = Clock::now();
+        lr.error_estimate = MeasureAgainstBruteForce(*device, lobe, lr.cube, cl.error_samples,
+                                                     kHierarchicalGgxBound,
+                                                     "tests/unit/opencl_ggx_test.cpp, bench/");
+        estimate_ms += MsSince(te);
+      } else if (job.specular->profile == Profile::kBruteForce) {
+        lr.cube = opencl::BruteForceCube(*device, lobe, *level.size, control);
+        lr.error_estimate = StaticEstimate("relative_rms", kBruteForceBound, "reference",
+                                           "tests/unit/opencl_brute_force_test.cpp");
+      } else {
+        lr.cube = ReferenceFilterCube(source, lobe, *level.size, executor, control, "specular",
+                                      stage, stages);
+      }
+      result.specular.push_back(std::move(lr));
+    }
+    result.timings_ms["specular"] = MsSince(t0);
+  }
+  if (estimate_ms > 0.0) result.timings_ms["error_estimate"] = estimate_ms;
+  control.Check();
+  if (job.preview) RenderBakePreview(probe, job, result, context, control);
+  result.job = std::move(job);
+  return result;
+}
+
+}  // namespace probebake::engine

@@ -1,0 +1,442 @@
+#include "engine/preview/preview.h"
+
+#include <OpenImageIO/filesystem.h>
+#include <OpenImageIO/imageio.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <map>
+#include <numeric>
+
+#include "engine/base/errors.h"
+#include "engine/filters/reference.h"
+#include "engine/image/image.h"
+#include "engine/lut/lut.h"
+#include "engine/opencl/launch.h"
+#include "engine/opencl/runtime.h"
+#include "engine/preview/preview_shading.h"
+
+namespace probebake::engine {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+double MsSince(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+}
+
+// The DFG LUT the preview renders with (single scatter, height-correlated Smith: the visibility
+// the truth integrates). 64 x 64: bilinear interpolation of A + B between texels is within 2e-3
+// of the integral over the whole table (lut_test's sampled checks are at 128; the preview
+// reports, it does not bound, the LUT's part).
+constexpr int kDfgSize = 64;
+
+std::string Num(double v, int digits) {
+  char buf[40];
+  std::snprintf(buf, sizeof buf, "%.*g", digits, v);
+  return buf;
+}
+
+double Luminance(const float* c) { return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2]; }
+double Luminance(const std::array<double, 3>& c) {
+  return 0.2126 * c[0] + 0.7152 * c[1] + 0.0722 * c[2];
+}
+
+// Largest size <= want that divides the probe's face size (ReduceTo needs a divisor).
+int TruthFaceSize(double roughness, const PreviewJob& job, int probe_face) {
+  const double alpha = roughness * roughness;
+  int want = 2 * LevelSizeForExponent(GgxEquivalentPhongExponent(alpha), 1 << 20);
+  want = std::clamp(want, 16, std::min(job.truth_face_size, probe_face));
+  while (want > 1 && probe_face % want != 0) --want;
+  return want;
+}
+
+// Relative error |x - ref| / max(ref, floor) with floor = 1 % of the sphere's mean reference:
+// a pixel the truth leaves nearly black (the AO row's occluded rim) would otherwise turn any
+// absolute difference into an unbounded relative one.
+class StatsAccumulator {
+ public:
+  void Add(double value, double ref, double floor) {
+    const double e = std::abs(value - ref) / std::max(ref, floor);
+    if (!std::isfinite(e)) return;
+    sum_ += e;
+    max_ = std::max(max_, e);
+    abs_ += std::abs(value - ref);
+    ref_ += ref;
+    ++n_;
+  }
+  ErrorStats Get() const {
+    return {n_ ? sum_ / n_ : 0.0, max_, ref_ > 0.0 ? abs_ / ref_ : 0.0, n_};
+  }
+
+ private:
+  double sum_ = 0.0, max_ = 0.0, abs_ = 0.0, ref_ = 0.0;
+  int n_ = 0;
+};
+
+}  // namespace
+
+std::vector<PreviewMaterial> PreviewGrid(const PreviewJob& job) {
+  std::vector<PreviewMaterial> out;
+  const std::size_t cols = job.roughness.size();
+  const auto add = [&](double r, double m, double ao, bool ao_row) {
+    PreviewMaterial p;
+    p.roughness = r;
+    p.metalness = m;
+    p.ao = ao;
+    for (int c = 0; c < 3; ++c) {
+      p.f0[c] = 0.04 + (job.base_color[c] - 0.04) * m;
+      p.rd[c] = job.base_color[c] * (1.0 - m);
+    }
+    p.name = "r" + Num(r, 4) + "_m" + Num(m, 4) + (ao_row ? "_ao" + Num(ao, 4) : "");
+    out.push_back(p);
+  };
+  for (double m : job.metalness)
+    for (double r : job.roughness) add(r, m, 1.0, false);
+  if (job.ao_row) {
+    for (std::size_t c = 0; c < cols; ++c) {
+      const double ao = !job.ao.empty() ? job.ao[c]
+                        : cols == 1
+                            ? 0.5
+                            : 1.0 - 0.75 * static_cast<double>(c) / static_cast<double>(cols - 1);
+      add(job.ao_roughness, 1.0, ao, true);
+    }
+  }
+  return out;
+}
+
+PreviewResult RenderPreview(const PreviewJob& job, const PreviewInputs& in,
+                            opencl::Runtime& runtime, Executor& executor, JobControl& control) {
+  using opencl::Buffer;
+  ValidatePreview(job);
+  if (in.levels.empty()) {
+    throw EngineError(ErrorCode::kInvalidSpec,
+                      "preview: needs a specular section with lobe \"ggx\" and at least one level");
+  }
+  PreviewResult res;
+  res.materials = PreviewGrid(job);
+  res.cols = static_cast<int>(job.roughness.size());
+  res.rows = static_cast<int>(res.materials.size()) / res.cols;
+  res.sphere_size = job.sphere_size;
+  res.width = res.cols * job.sphere_size;
+  res.height = res.rows * job.sphere_size;
+  const std::size_t pixels = static_cast<std::size_t>(res.width) * res.height;
+  const int s_px = job.sphere_size;
+
+  // The LOD table: levels sorted by roughness (the core's pb_lod_from_roughness_table).
+  std::vector<PreviewLevel> levels = in.levels;
+  std::stable_sort(levels.begin(), levels.end(), [](const PreviewLevel& a, const PreviewLevel& b) {
+    return a.roughness < b.roughness;
+  });
+  if (levels.size() > 16) levels.resize(16);
+  std::vector<float> level_texels, level_roughness;
+  std::vector<cl_int> offsets, sizes;
+  for (const PreviewLevel& l : levels) {
+    offsets.push_back(static_cast<cl_int>(level_texels.size()));
+    sizes.push_back(l.cube->size);
+    level_roughness.push_back(static_cast<float>(l.roughness));
+    res.level_roughness.push_back(l.roughness);
+    level_texels.insert(level_texels.end(), l.cube->texels.begin(), l.cube->texels.end());
+  }
+
+  DfgLutOptions dfg_options;
+  dfg_options.width = dfg_options.height = kDfgSize;
+  const DfgLut lut = BakeDfgLut(dfg_options, &executor);
+  res.dfg_size = kDfgSize;
+  std::vector<float> dfg(2 * lut.a.size());
+  for (std::size_t k = 0; k < lut.a.size(); ++k) {
+    dfg[2 * k] = static_cast<float>(lut.a[k]);
+    dfg[2 * k + 1] = static_cast<float>(lut.b[k]);
+  }
+  control.Check();
+
+  std::vector<float> materials;
+  for (const PreviewMaterial& m : res.materials) {
+    materials.insert(materials.end(), {static_cast<float>(m.roughness), static_cast<float>(m.f0[0]),
+                                       static_cast<float>(m.f0[1]), static_cast<float>(m.f0[2]),
+                                       static_cast<float>(m.rd[0]), static_cast<float>(m.rd[1]),
+                                       static_cast<float>(m.rd[2]), static_cast<float>(m.ao)});
+  }
+  cl_int diffuse_mode = 0;
+  std::vector<float> irradiance(3, 0.0f), sh_irr(27, 0.0f);
+  int irradiance_size = 1;
+  if (in.irradiance) {
+    diffuse_mode = 1;
+    res.diffuse = "irradiance";
+    irradiance = in.irradiance->texels;
+    irradiance_size = in.irradiance->size;
+  } else if (in.sh) {
+    diffuse_mode = 2;
+    res.diffuse = "sh";
+    const ShCoefficients e = ShIrradianceForm(*in.sh);
+    for (int k = 0; k < std::min<int>(9, static_cast<int>(e.c.size())); ++k)
+      for (int c = 0; c < 3; ++c) sh_irr[3 * k + c] = static_cast<float>(e.c[k][c]);
+  } else {
+    res.diffuse = "none";
+  }
+
+  // ---- render: the split sum from the baked outputs ----
+  auto t0 = Clock::now();
+  opencl::Queue queue = runtime.NewQueue();
+  const auto input = [&](const auto& v) {
+    return runtime.NewBuffer(CL_MEM_READ_ONLY | CL_MEM_COPY_HOST_PTR, v.size() * sizeof(v[0]),
+                             v.data());
+  };
+  Buffer b_mat = input(materials), b_levels = input(level_texels), b_off = input(offsets),
+         b_sizes = input(sizes), b_lr = input(level_roughness), b_dfg = input(dfg),
+         b_irr = input(irradiance), b_sh = input(sh_irr);
+  Buffer b_spec = runtime.NewBuffer(CL_MEM_WRITE_ONLY, pixels * 4 * sizeof(float));
+  Buffer b_diff = runtime.NewBuffer(CL_MEM_WRITE_ONLY, pixels * 4 * sizeof(float));
+  {
+    const cl_int cols = res.cols, sp = s_px, lc = static_cast<cl_int>(levels.size()),
+                 dw = lut.width, dh = lut.height, isz = irradiance_size;
+    opencl::KernelLaunch(runtime, "preview")
+        .Args(b_mat, cols, sp, b_levels, b_off, b_sizes, b_lr, lc, b_dfg, dw, dh, diffuse_mode,
+              b_irr, isz, b_sh, b_spec, b_diff)
+        .Enqueue(queue,
+                 {static_cast<std::size_t>(res.width), static_cast<std::size_t>(res.height)});
+  }
+  std::vector<float> spec(pixels * 4), diff(pixels * 4);
+  opencl::ReadBuffer(queue, b_spec, spec.data(), spec.size() * 4, "preview");
+  opencl::ReadBuffer(queue, b_diff, diff.data(), diff.size() * 4, "preview");
+  res.render_ms = MsSince(t0);
+  control.Check();
+
+  // ---- truth: brute force per sphere, over the probe reduced to the sphere's truth size ----
+  t0 = Clock::now();
+  struct TruthSource {
+    Buffer dirs, radiance;
+    cl_int count = 0;
+  };
+  std::map<int, TruthSource> sources;
+  const auto source_for = [&](int size) -> TruthSource& {
+    auto it = sources.find(size);
+    if (it != sources.end()) return it->second;
+    const CubeMap cube = ReduceTo(*in.source, size);
+    const SourceTexels st = MakeSourceTexels(cube);
+    std::vector<float> d(4 * st.size()), r(4 * st.size());
+    for (std::size_t j = 0; j < st.size(); ++j) {
+      d[4 * j] = static_cast<float>(st.x[j]);
+      d[4 * j + 1] = static_cast<float>(st.y[j]);
+      d[4 * j + 2] = static_cast<float>(st.z[j]);
+      d[4 * j + 3] = static_cast<float>(st.omega[j]);
+      r[4 * j] = static_cast<float>(st.r[j]);
+      r[4 * j + 1] = static_cast<float>(st.g[j]);
+      r[4 * j + 2] = static_cast<float>(st.b[j]);
+      r[4 * j + 3] = 0.0f;
+    }
+    TruthSource ts{input(d), input(r), static_cast<cl_int>(st.size())};
+    return sources.emplace(size, std::move(ts)).first->second;
+  };
+  Buffer b_truth = runtime.NewBuffer(CL_MEM_WRITE_ONLY, pixels * 12 * sizeof(float));
+  {
+    opencl::KernelLaunch truth_kernel(runtime, "preview_truth");
+    const cl_int cols = res.cols, sp = s_px, w = res.width;
+    for (std::size_t i = 0; i < res.materials.size(); ++i) {
+      control.Check();
+      PreviewMaterial& mat = res.materials[i];
+      mat.truth_face_size = TruthFaceSize(mat.roughness, job, in.source->size);
+      TruthSource& ts = source_for(mat.truth_face_size);
+      const int col = static_cast<int>(i) % res.cols, row = static_cast<int>(i) / res.cols;
+      truth_kernel.Args(b_mat, cols, sp, w, ts.dirs, ts.radiance, ts.count, b_truth)
+          .Enqueue(queue, {static_cast<std::size_t>(s_px), static_cast<std::size_t>(s_px)},
+                   {static_cast<std::size_t>(col * s_px), static_cast<std::size_t>(row * s_px)});
+      opencl::Finish(queue, "preview_truth");
+    }
+  }
+  std::vector<float> truth(pixels * 12);
+  opencl::ReadBuffer(queue, b_truth, truth.data(), truth.size() * 4, "preview_truth");
+  res.truth_ms = MsSince(t0);
+
+  // ---- combine on the host (double): images and error statistics ----
+  res.render.assign(pixels * 3, 0.0f);
+  res.truth.assign(pixels * 3, 0.0f);
+  res.exact.assign(pixels * 3, 0.0f);
+  for (std::size_t i = 0; i < res.materials.size(); ++i) {
+    PreviewMaterial& mat = res.materials[i];
+    const int col = static_cast<int>(i) % res.cols, row = static_cast<int>(i) / res.cols;
+    struct Px {
+      std::array<double, 3> spec_render, spec_truth, spec_exact, out_render, out_truth;
+    };
+    std::vector<Px> px;
+    for (int y = row * s_px; y < (row + 1) * s_px; ++y) {
+      for (int x = col * s_px; x < (col + 1) * s_px; ++x) {
+        const std::size_t p = static_cast<std::size_t>(y) * res.width + x;
+        if (spec[4 * p + 3] == 0.0f) continue;  // outside the sphere
+        const double sx = 2.0 * ((x - col * s_px) + 0.5) / s_px - 1.0;
+        const double sy = 1.0 - 2.0 * ((y - row * s_px) + 0.5) / s_px;
+        const double mu = std::max(std::sqrt(std::max(0.0, 1.0 - sx * sx - sy * sy)), 1e-4);
+        const DfgValue ab = lut.Lookup(mu, mat.roughness);
+        const double so = shading::SoTriAce(mu, mat.ao);
+        const float* t = &truth[12 * p];
+        Px q;
+        for (int c = 0; c < 3; ++c) {
+          const double albedo = mat.f0[c] * ab.a + ab.b;
+          const double ld = t[9] > 0.0f ? t[6 + c] / static_cast<double>(t[9]) : 0.0;
+          q.spec_render[c] = spec[4 * p + c];
+          q.spec_truth[c] = t[c];
+          q.spec_exact[c] = so * ld * albedo;
+          // Without a diffuse output the preview has no diffuse term, truth included.
+          const double diff_truth = diffuse_mode == 0 ? 0.0 : mat.rd[c] * (1.0 - albedo) * t[3 + c];
+          q.out_render[c] = spec[4 * p + c] + diff[4 * p + c];
+          q.out_truth[c] = t[c] + diff_truth;
+          res.render[3 * p + c] = static_cast<float>(q.out_render[c]);
+          res.truth[3 * p + c] = static_cast<float>(q.out_truth[c]);
+          res.exact[3 * p + c] = static_cast<float>(q.spec_exact[c] + diff_truth);
+        }
+        px.push_back(q);
+      }
+    }
+    double mean_spec_truth = 0.0, mean_spec_exact = 0.0, mean_out_truth = 0.0;
+    for (const Px& q : px) {
+      mean_spec_truth += Luminance(q.spec_truth);
+      mean_spec_exact += Luminance(q.spec_exact);
+      mean_out_truth += Luminance(q.out_truth);
+    }
+    const double np = std::max<double>(1.0, static_cast<double>(px.size()));
+    const double fs = 0.01 * mean_spec_truth / np, fe = 0.01 * mean_spec_exact / np,
+                 fo = 0.01 * mean_out_truth / np;
+    StatsAccumulator a, b, t, o;
+    for (const Px& q : px) {
+      a.Add(Luminance(q.spec_exact), Luminance(q.spec_truth), fs);
+      b.Add(Luminance(q.spec_render), Luminance(q.spec_exact), fe);
+      t.Add(Luminance(q.spec_render), Luminance(q.spec_truth), fs);
+      o.Add(Luminance(q.out_render), Luminance(q.out_truth), fo);
+    }
+    mat.spec_approx = a.Get();
+    mat.spec_bake = b.Get();
+    mat.spec_total = t.Get();
+    mat.out_total = o.Get();
+  }
+  return res;
+}
+
+namespace {
+
+// Reinhard x / (1 + x) after exposure, then the sRGB transfer function, to 8 bits.
+unsigned char ToneMap(double x) {
+  x = std::max(x, 0.0);
+  x = x / (1.0 + x);
+  const double s = x <= 0.0031308 ? 12.92 * x : 1.055 * std::pow(x, 1.0 / 2.4) - 0.055;
+  return static_cast<unsigned char>(std::clamp(std::lround(255.0 * s), 0L, 255L));
+}
+
+void AddPng(OutputFiles& files, const std::string& name, int w, int h,
+            const std::vector<unsigned char>& rgb) {
+  std::vector<unsigned char> bytes;
+  OIIO::Filesystem::IOVecOutput proxy(bytes);
+  std::unique_ptr<OIIO::ImageOutput> out = OIIO::ImageOutput::create("png");
+  if (!out) throw EngineError(ErrorCode::kInternal, name + ": no PNG encoder: " + OIIO::geterror());
+  const OIIO::ImageSpec spec(w, h, 3, OIIO::TypeDesc::UINT8);
+  if (!out->set_ioproxy(&proxy) || !out->open(name, spec) ||
+      !out->write_image(OIIO::TypeDesc::UINT8, rgb.data()) || !out->close()) {
+    throw EngineError(ErrorCode::kInternal, name + ": PNG encoder: " + out->geterror());
+  }
+  files.Add(name, std::string(bytes.begin(), bytes.end()));
+}
+
+nlohmann::json StatsJson(const ErrorStats& s) {
+  return {{"mean", s.mean}, {"max", s.max}, {"normalized", s.normalized}, {"pixels", s.pixels}};
+}
+
+}  // namespace
+
+nlohmann::json WritePreviewOutputs(const PreviewResult& r, OutputFiles& out) {
+  const std::size_t pixels = static_cast<std::size_t>(r.width) * r.height;
+  // Exposure from the truth: the log-average luminance of the sphere pixels maps to 0.18.
+  double log_sum = 0.0;
+  std::size_t n = 0;
+  for (std::size_t p = 0; p < pixels; ++p) {
+    const double y = Luminance(&r.truth[3 * p]);
+    if (y > 0.0) {
+      log_sum += std::log(y);
+      ++n;
+    }
+  }
+  const double exposure = n ? 0.18 / std::exp(log_sum / static_cast<double>(n)) : 1.0;
+  std::vector<float> error(pixels * 3);
+  std::vector<unsigned char> png_render(pixels * 3), png_truth(pixels * 3), png_error(pixels * 3);
+  for (std::size_t p = 0; p < pixels; ++p) {
+    const double yt = Luminance(&r.truth[3 * p]), yr = Luminance(&r.render[3 * p]);
+    const double rel = yt > 0.0 ? std::abs(yr - yt) / yt : 0.0;
+    const auto grey =
+        static_cast<unsigned char>(std::lround(255.0 * std::clamp(rel / 0.2, 0.0, 1.0)));
+    for (int c = 0; c < 3; ++c) {
+      error[3 * p + c] = r.render[3 * p + c] - r.truth[3 * p + c];
+      png_render[3 * p + c] = ToneMap(exposure * r.render[3 * p + c]);
+      png_truth[3 * p + c] = ToneMap(exposure * r.truth[3 * p + c]);
+      png_error[3 * p + c] = grey;
+    }
+  }
+  out.Add("preview.exr", EncodeExr(r.width, r.height, r.render, PixelType::kFloat));
+  out.Add("preview_truth.exr", EncodeExr(r.width, r.height, r.truth, PixelType::kFloat));
+  out.Add("preview_exact.exr", EncodeExr(r.width, r.height, r.exact, PixelType::kFloat));
+  out.Add("preview_error.exr", EncodeExr(r.width, r.height, error, PixelType::kFloat));
+  AddPng(out, "preview.png", r.width, r.height, png_render);
+  AddPng(out, "preview_truth.png", r.width, r.height, png_truth);
+  AddPng(out, "preview_error.png", r.width, r.height, png_error);
+  // The sheet: render | truth | error, 4 grey pixels apart.
+  const int gap = 4, sw = 3 * r.width + 2 * gap;
+  std::vector<unsigned char> sheet(static_cast<std::size_t>(sw) * r.height * 3, 64);
+  const std::vector<unsigned char>* panels[3] = {&png_render, &png_truth, &png_error};
+  for (int k = 0; k < 3; ++k)
+    for (int y = 0; y < r.height; ++y)
+      std::copy_n(panels[k]->begin() + static_cast<long>(3 * static_cast<std::size_t>(y) * r.width),
+                  3 * r.width,
+                  sheet.begin() + static_cast<long>(3 * (static_cast<std::size_t>(y) * sw +
+                                                         k * (r.width + gap))));
+  AddPng(out, "preview_sheet.png", sw, r.height, sheet);
+
+  nlohmann::json mats = nlohmann::json::array();
+  ErrorStats worst_total;
+  double mean_total = 0.0;
+  for (const PreviewMaterial& m : r.materials) {
+    mats.push_back({{"name", m.name},
+                    {"roughness", m.roughness},
+                    {"metalness", m.metalness},
+                    {"ao", m.ao},
+                    {"f0", m.f0},
+                    {"diffuse_albedo", m.rd},
+                    {"truth_face_size", m.truth_face_size},
+                    {"specular",
+                     {{"approximation", StatsJson(m.spec_approx)},
+                      {"bake", StatsJson(m.spec_bake)},
+                      {"total", StatsJson(m.spec_total)}}},
+                    {"outgoing", {{"total", StatsJson(m.out_total)}}}});
+    mean_total += m.spec_total.mean / static_cast<double>(r.materials.size());
+    worst_total.max = std::max(worst_total.max, m.spec_total.max);
+  }
+  return {
+      {"files",
+       {{"render", {{"exr", "preview.exr"}, {"png", "preview.png"}}},
+        {"truth", {{"exr", "preview_truth.exr"}, {"png", "preview_truth.png"}}},
+        {"exact_prefilter", {{"exr", "preview_exact.exr"}}},
+        {"error", {{"exr", "preview_error.exr"}, {"png", "preview_error.png"}}},
+        {"sheet", "preview_sheet.png"}}},
+      {"grid",
+       {{"cols", r.cols},
+        {"rows", r.rows},
+        {"sphere_size", r.sphere_size},
+        {"width", r.width},
+        {"height", r.height},
+        {"camera", "orthographic, view along -Z (v = +Z), y up"}}},
+      {"diffuse", r.diffuse},
+      {"lod",
+       {{"formula", "pb_lod_from_roughness_table: piecewise linear in roughness between levels"},
+        {"constants", {{"roughness", r.level_roughness}}}}},
+      {"dfg", {{"size", r.dfg_size}, {"form", "single_scatter"}, {"smith", "height_correlated"}}},
+      {"specular_occlusion", "pb_so_trice"},
+      {"metric",
+       "relative error of luminance per pixel, |x - ref| / max(ref, 1 % of the sphere's mean ref); "
+       "approximation = exact "
+       "prefiltered split sum vs truth, bake = render vs exact, total = render vs truth"},
+      {"error_png_white", 0.2},
+      {"exposure", exposure},
+      {"materials", mats},
+      {"summary", {{"specular_total_mean", mean_total}, {"specular_total_max", worst_total.max}}},
+      {"timings_ms", {{"render", r.render_ms}, {"truth", r.truth_ms}}}};
+}
+
+}  // namespace probebake::engine
