@@ -49,11 +49,14 @@ bool ValidBatchProbeName(const std::string& n) {
 }
 
 LoadedBatch LoadBatchFile(const std::string& path) {
+  const std::string text = ReadText(path, "the batch file");
+  if (const auto key = FirstDuplicateKey(text)) {
+    throw BadInputError("batch: " + *key + ": the key is given twice");
+  }
   v1::BatchSpec batch;
   google::protobuf::util::JsonParseOptions options;
   options.ignore_unknown_fields = false;
-  const auto status = google::protobuf::util::JsonStringToMessage(ReadText(path, "the batch file"),
-                                                                  &batch, options);
+  const auto status = google::protobuf::util::JsonStringToMessage(text, &batch, options);
   if (!status.ok()) {
     throw BadInputError("batch: " + std::string(status.message().data(), status.message().size()));
   }

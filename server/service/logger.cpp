@@ -1,6 +1,7 @@
 #include "service/logger.h"
 
 #include <chrono>
+#include <cstdio>
 #include <ctime>
 #include <string>
 
@@ -36,6 +37,39 @@ std::string Timestamp() {
   return buf;
 }
 
+// Text records stay one line each and cannot be forged by what they quote (a probe name with a
+// newline, say): control characters of the message are written as \xHH, and a string field is
+// written as it is only when it has no space, '=', '"', '\\' or control character, else as a
+// JSON string (quoted, escaped).
+bool IsControl(char c) {
+  const auto u = static_cast<unsigned char>(c);
+  return u < 0x20 || u == 0x7f;
+}
+
+std::string EscapeControls(std::string_view text) {
+  std::string out;
+  out.reserve(text.size());
+  for (char c : text) {
+    if (IsControl(c)) {
+      char buf[8];
+      std::snprintf(buf, sizeof buf, "\\x%02x", static_cast<unsigned char>(c));
+      out += buf;
+    } else {
+      out += c;
+    }
+  }
+  return out;
+}
+
+std::string TextValue(const std::string& value) {
+  for (char c : value) {
+    if (IsControl(c) || c == ' ' || c == '=' || c == '"' || c == '\\') {
+      return nlohmann::json(value).dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+    }
+  }
+  return value;
+}
+
 }  // namespace
 
 Logger::Logger(Format format, Level min_level, std::FILE* out)
@@ -63,11 +97,11 @@ void Logger::Log(Level level, std::string_view message, const nlohmann::json& fi
       for (const auto& [k, v] : fields.items()) j[k] = v;
     line = j.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
   } else {
-    line = Timestamp() + " " + LevelName(level) + " " + std::string(message);
+    line = Timestamp() + " " + LevelName(level) + " " + EscapeControls(message);
     if (fields.is_object()) {
       for (const auto& [k, v] : fields.items()) {
-        line += " " + k + "=" +
-                (v.is_string() ? v.get<std::string>()
+        line += " " + EscapeControls(k) + "=" +
+                (v.is_string() ? TextValue(v.get<std::string>())
                                : v.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace));
       }
     }

@@ -89,6 +89,25 @@ TEST_F(BakePaths, OptionalCacheFolderThatCannotBeOpenedServesFromMemory) {
   EXPECT_EQ(d.Stop(), 0);
 }
 
+// A client's probe name cannot forge a line of the daemon's text log: control characters are
+// escaped and a value with spaces or '=' is quoted.
+TEST_F(BakePaths, ProbeNameCannotForgeALogLine) {
+  Daemon d({"127.0.0.1:0"}, {"--log-format", "text"});
+  auto stub = d.Stub();
+  const std::string probe = ReadFile(work_ / "probe.exr");
+  ASSERT_TRUE(Upload(*stub, probe).ok());
+  v1::BakeRequest request = MakeRequest(probe, kSmallSpec);
+  request.set_probe_name("a.exr\n2030-01-01T00:00:00.000Z error forged=line");
+  const StreamOutcome r = BakeStream(*stub, request, 60s);
+  ASSERT_TRUE(r.status.ok()) << r.status.error_message();
+  EXPECT_EQ(d.Stop(), 0);
+  const std::string log = d.Log();
+  EXPECT_EQ(log.find("\n2030-01-01"), std::string::npos) << log;
+  EXPECT_NE(log.find(R"(probe="a.exr\n2030-01-01T00:00:00.000Z error forged=line")"),
+            std::string::npos)
+      << log;
+}
+
 // A result whose manifest carries warnings (an output measured over its bound) prints them on
 // stderr wherever it is baked or served from. The entry is planted in a cache folder that every
 // path then reads: the one-shot bake, the batch, and the daemon behind `probebake bake`.

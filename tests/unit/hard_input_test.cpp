@@ -421,6 +421,24 @@ TEST(HardInputDeathTest, HeaderClaiming100000SquaredIsRefused) {
   ExpectRefusedWithoutHugeAllocation(PatchedExr(100000, 100000), "patched OpenImageIO file");
 }
 
+// A header over the size limits is kLimitExceeded whatever the format: an OpenEXR header's
+// dataWindow is checked before OpenEXR's file checker (which would call it corrupt), as the
+// Radiance header is.
+TEST(HardInput, OverLimitHeaderIsTheSameKindForExrAndHdr) {
+  for (const bool offsets : {false, true}) {
+    const std::string msg = ExpectError(ErrorCode::kLimitExceeded, [&] {
+      LoadProbe(HugeExrHeader(100000, 100000, offsets), {}, {}, "huge.exr");
+    });
+    EXPECT_NE(msg.find("100000x100000"), std::string::npos) << msg;
+  }
+  const std::string hdr = "#?RADIANCE\nFORMAT=32-bit_rle_rgbe\n\n-Y 100000 +X 100000\n";
+  std::vector<std::byte> bytes(hdr.size());
+  std::memcpy(bytes.data(), hdr.data(), hdr.size());
+  const std::string msg =
+      ExpectError(ErrorCode::kLimitExceeded, [&] { LoadProbe(bytes, {}, {}, "huge.hdr"); });
+  EXPECT_NE(msg.find("100000x100000"), std::string::npos) << msg;
+}
+
 // Over the configured limits with a plausible file: the limit check refuses it by name.
 TEST(HardInput, LimitsAreCheckedAndNamed) {
   ScratchDir dir("limits");
@@ -506,7 +524,8 @@ TEST(HardInput, CommandLineExitCodesAndNoOutputOnFailure) {
   };
   const std::vector<Case> cases = {
       {"noise.exr", good_spec, {service::kExitBadInput}, "noise.exr"},
-      {"huge.exr", good_spec, {service::kExitBadInput, service::kExitExhausted}, "huge.exr"},
+      // Over the size limits: exit 6 whatever the format (the file checker alone would say 3).
+      {"huge.exr", good_spec, {service::kExitExhausted}, "huge.exr"},
       {"nan.exr", dir.File("strict.json"), {service::kExitBadInput}, "pixel (2, 3)"},
       {"ok.exr", bad_spec, {service::kExitBadInput}, "specular.levels[0].roughness"},
       // An input that cannot be read is an invalid probe (3), not an output failure (7).

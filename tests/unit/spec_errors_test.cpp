@@ -84,7 +84,12 @@ const std::vector<BadSpec>& BadSpecs() {
               {"specular.levels[0].roughness"}},
       BadSpec{R"({"irradiance": {"size": 8})", {"spec"}},
       // nothing asked for
-      BadSpec{R"({})", {"spec"}}, BadSpec{R"({"input": {"layout": "auto"}})", {"spec"}}};
+      BadSpec{R"({})", {"spec"}}, BadSpec{R"({"input": {"layout": "auto"}})", {"spec"}},
+      // a key given twice: protobuf's parser would keep the last one silently
+      BadSpec{R"({"irradiance": {"size": 8, "size": 1024}})", {"irradiance.size", "twice"}},
+      BadSpec{R"({"sh": {}, "sh": {"order": 8}})", {"spec: sh", "twice"}},
+      BadSpec{R"({"specular": {"lobe": "ggx", "levels": [{"roughness": 0.5, "roughness": 0.1}]}})",
+              {"specular.levels[].roughness", "twice"}}};
   return cases;
 }
 

@@ -8,6 +8,8 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
+#include <optional>
+#include <utility>
 #include <fstream>
 #include <memory>
 #include <mutex>
@@ -63,6 +65,68 @@ std::vector<std::byte> ReadFileBytes(const std::string& path, const LoadLimits& 
   return bytes;
 }
 
+namespace {
+
+// Refuses an image over `limits` (kLimitExceeded, naming it and the limits). `channels` 0: not
+// known yet (only width, height and pixels are checked).
+void CheckImageLimits(std::int64_t w, std::int64_t h, std::int64_t channels,
+                      const LoadLimits& limits, const std::string& name) {
+  const std::int64_t decoded_bytes = w * h * channels * 4;
+  if (w <= limits.max_width && h <= limits.max_height && w * h <= limits.max_pixels &&
+      channels <= limits.max_channels && decoded_bytes <= limits.max_decoded_bytes) {
+    return;
+  }
+  throw EngineError(
+      ErrorCode::kLimitExceeded,
+      name + ": " + std::to_string(w) + "x" + std::to_string(h) +
+          (channels > 0 ? " with " + std::to_string(channels) + " channels" : std::string()) +
+          " is over the limits (" + std::to_string(limits.max_width) + "x" +
+          std::to_string(limits.max_height) + ", " + std::to_string(limits.max_pixels) +
+          " pixels, " + std::to_string(limits.max_channels) + " channels, " +
+          std::to_string(limits.max_decoded_bytes) + " decoded bytes" +
+          (channels > 0 ? "; this one needs " + std::to_string(decoded_bytes) : std::string()) +
+          ")");
+}
+
+// The size of the first part's dataWindow from an OpenEXR header, read attribute by attribute
+// within the bytes (name, type, int32 size, value), without decoding anything; nullopt when the
+// header does not say (the file checker then judges it).
+std::optional<std::pair<std::int64_t, std::int64_t>> ExrDataWindowSize(
+    std::span<const std::byte> bytes) {
+  std::size_t at = 8;  // magic number and version
+  const auto read_string = [&](std::string* out) {
+    const std::size_t begin = at;
+    while (at < bytes.size() && bytes[at] != std::byte{0} && at - begin < 256) ++at;
+    if (at >= bytes.size() || bytes[at] != std::byte{0}) return false;
+    out->assign(reinterpret_cast<const char*>(bytes.data()) + begin, at - begin);
+    ++at;
+    return true;
+  };
+  const auto read_i32 = [&](std::size_t where) {
+    std::uint32_t v = 0;
+    for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<std::uint8_t>(bytes[where + i]);
+    return static_cast<std::int32_t>(v);
+  };
+  for (int attribute = 0; attribute < 1024; ++attribute) {
+    std::string attr, type;
+    if (!read_string(&attr) || attr.empty() || !read_string(&type)) return std::nullopt;
+    if (at + 4 > bytes.size()) return std::nullopt;
+    const std::int32_t size = read_i32(at);
+    at += 4;
+    if (size < 0 || static_cast<std::size_t>(size) > bytes.size() - at) return std::nullopt;
+    if (attr == "dataWindow" && type == "box2i" && size == 16) {
+      const std::int64_t xmin = read_i32(at), ymin = read_i32(at + 4);
+      const std::int64_t xmax = read_i32(at + 8), ymax = read_i32(at + 12);
+      if (xmax < xmin || ymax < ymin) return std::nullopt;
+      return std::pair{xmax - xmin + 1, ymax - ymin + 1};
+    }
+    at += static_cast<std::size_t>(size);
+  }
+  return std::nullopt;
+}
+
+}  // namespace
+
 Image DecodeImage(std::span<const std::byte> bytes, const LoadLimits& limits,
                   const std::string& name) {
   ConfigureOiioOnce();
@@ -77,6 +141,11 @@ Image DecodeImage(std::span<const std::byte> bytes, const LoadLimits& limits,
                       name + ": not an OpenEXR or Radiance HDR file (unrecognised magic bytes)");
   }
   if (format == ImageFormat::kOpenExr) {
+    // A header over the size limits is the same failure kind whatever the format (the file checker
+    // below would call it corrupt).
+    if (const auto size = ExrDataWindowSize(bytes)) {
+      CheckImageLimits(size->first, size->second, 0, limits, name);
+    }
     // The OSS-Fuzz entry point of OpenEXR: walks the whole file with memory and time limits, so
     // corrupt or hostile headers are refused before the real decoder sees them.
     if (Imf::checkOpenEXRFile(reinterpret_cast<const char*>(bytes.data()), bytes.size(),
@@ -100,19 +169,7 @@ Image DecodeImage(std::span<const std::byte> bytes, const LoadLimits& limits,
   if (w <= 0 || h <= 0 || nc <= 0) {
     throw EngineError(ErrorCode::kMalformedInput, name + ": empty image");
   }
-  const std::int64_t decoded_bytes = static_cast<std::int64_t>(w) * h * nc * 4;
-  if (w > limits.max_width || h > limits.max_height ||
-      static_cast<std::int64_t>(w) * h > limits.max_pixels || nc > limits.max_channels ||
-      decoded_bytes > limits.max_decoded_bytes) {
-    throw EngineError(
-        ErrorCode::kLimitExceeded,
-        name + ": " + std::to_string(w) + "x" + std::to_string(h) + " with " + std::to_string(nc) +
-            " channels is over the limits (" + std::to_string(limits.max_width) + "x" +
-            std::to_string(limits.max_height) + ", " + std::to_string(limits.max_pixels) +
-            " pixels, " + std::to_string(limits.max_channels) + " channels, " +
-            std::to_string(limits.max_decoded_bytes) + " decoded bytes; this one needs " +
-            std::to_string(decoded_bytes) + ")");
-  }
+  CheckImageLimits(w, h, nc, limits, name);
   // Pick R, G, B by name when present, else the first three (grey for 1-2 channels).
   int ch[3] = {0, std::min(1, nc - 1), std::min(2, nc - 1)};
   if (nc < 3) ch[1] = ch[2] = 0;
