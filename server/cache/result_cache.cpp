@@ -16,24 +16,6 @@
 
 namespace probebake::cache {
 
-std::vector<CachedFile> ReadOutputFolder(const std::string& dir) {
-  std::vector<CachedFile> files;
-  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
-    if (!entry.is_regular_file()) continue;
-    std::ifstream in(entry.path(), std::ios::binary);
-    auto bytes = std::make_shared<std::string>(std::istreambuf_iterator<char>(in),
-                                               std::istreambuf_iterator<char>());
-    if (!in.eof() && in.fail()) {
-      throw engine::EngineError(engine::ErrorCode::kIo,
-                                entry.path().string() + ": cannot read back");
-    }
-    files.push_back({entry.path().filename().string(), DigestOf(*bytes), bytes});
-  }
-  std::sort(files.begin(), files.end(),
-            [](const CachedFile& a, const CachedFile& b) { return a.path < b.path; });
-  return files;
-}
-
 ResultCache::ResultCache(const std::string& dir, std::int64_t max_bytes)
     : dir_(dir),
       disk_(dir + "/cas", max_bytes, &counters_),

@@ -23,10 +23,6 @@ namespace probebake::cache {
 
 class SharedTier;  // cache/tiered_cache.h
 
-// The regular files of an output folder as blobs, sorted by name (what Store takes). Throws
-// EngineError(kIo) for a file it cannot read back.
-std::vector<CachedFile> ReadOutputFolder(const std::string& dir);
-
 class ResultCache {
  public:
   // Opens (creating and recovering) the cache in `dir`. `max_bytes` caps the blobs (<= 0: none).
