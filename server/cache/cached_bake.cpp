@@ -30,11 +30,11 @@ std::string BakeKey(engine::Job job, std::span<const engine::ProbeFile> probe,
   return engine::Sha256Hex(engine::CanonicalKeyText(job, engine::ProbeDigest(probe), identity));
 }
 
-std::vector<std::string> ManifestWarnings(const std::string& manifest_json) {
+std::vector<std::string> ManifestWarnings(const nlohmann::json& manifest) {
   std::vector<std::string> out;
-  const nlohmann::json m = nlohmann::json::parse(manifest_json, nullptr, false);
-  if (!m.is_object() || !m.contains("warnings") || !m["warnings"].is_array()) return out;
-  for (const nlohmann::json& w : m["warnings"])
+  if (!manifest.is_object() || !manifest.contains("warnings") || !manifest["warnings"].is_array())
+    return out;
+  for (const nlohmann::json& w : manifest["warnings"])
     if (w.is_string()) out.push_back(w.get<std::string>());
   return out;
 }
@@ -48,6 +48,8 @@ std::optional<CachedBakeResult> CachedBake::Hit(const std::string& key, bool use
   r.key = key;
   r.cache_hit = true;
   r.outputs = std::move(*files);
+  r.manifest_json = ManifestOf(r.outputs);
+  r.warnings = ManifestWarnings(nlohmann::json::parse(r.manifest_json, nullptr, false));
   // A hit from the shared tier whose local copy failed is in memory only: the outputs must be in
   // the store the caller fetches from (a no-op for blobs already there).
   if (blobs_) {
@@ -57,8 +59,6 @@ std::optional<CachedBakeResult> CachedBake::Hit(const std::string& key, bool use
       r.warnings.push_back(std::string("cached outputs not kept for fetching: ") + e.what());
     }
   }
-  r.manifest_json = ManifestOf(r.outputs);
-  r.warnings = ManifestWarnings(r.manifest_json);
   r.seconds["cache_hit"] = SecondsSince(t0);
   return r;
 }
@@ -105,8 +105,8 @@ CachedBakeResult CachedBake::Run(CachedBakeRequest request, BakeEngine& engine,
     r.outputs.push_back(
         {f.name, BlobDigest{f.sha256, static_cast<std::int64_t>(f.bytes->size())}, f.bytes});
   }
-  r.manifest_json = ManifestOf(r.outputs);
-  r.warnings = ManifestWarnings(r.manifest_json);
+  r.manifest_json = *encoded.files.Find("manifest.json")->bytes;
+  r.warnings = ManifestWarnings(encoded.manifest);
   // Nothing is stored for a job cancelled up to here.
   control.Check();
   if (blobs_) {

@@ -85,8 +85,8 @@ class CachedBake {
 std::string BakeKey(engine::Job job, std::span<const engine::ProbeFile> probe,
                     const engine::EngineIdentity& identity);
 
-// The manifest's warnings (lines about outputs measured over their bound), empty if none or if
-// `manifest_json` does not parse.
-std::vector<std::string> ManifestWarnings(const std::string& manifest_json);
+// The manifest's warnings (lines about outputs measured over their bound), empty if none (or if
+// `manifest` is not an object).
+std::vector<std::string> ManifestWarnings(const nlohmann::json& manifest);
 
 }  // namespace probebake::cache

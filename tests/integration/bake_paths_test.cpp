@@ -87,6 +87,10 @@ TEST_F(BakePaths, OptionalCacheFolderThatCannotBeOpenedServesFromMemory) {
   EXPECT_TRUE(fs::exists(work_ / "out/manifest.json"));
   EXPECT_NE(d.Log().find("serving from memory"), std::string::npos) << d.Log();
   EXPECT_EQ(d.Stop(), 0);
+  // work_dir is no longer used, but an older command line with it still starts the daemon.
+  Daemon old({"127.0.0.1:0"}, {"--work-dir", work_ / "work"});
+  EXPECT_NE(old.Log().find("work_dir is no longer used"), std::string::npos) << old.Log();
+  EXPECT_EQ(old.Stop(), 0);
 }
 
 // A client's probe name cannot forge a line of the daemon's text log: control characters are

@@ -145,11 +145,30 @@ TEST(CachedBake, CancelledAtTheLastCheckStoresNothing) {
   EXPECT_FALSE(results.Lookup(key).has_value());
 }
 
+// A hit whose outputs the fetch store cannot take still answers, and says so beside the
+// manifest's own warnings.
+TEST(CachedBake, HitThatTheFetchStoreRefusesKeepsEveryWarning) {
+  testing::ScratchDir dir("cached_bake_refused");
+  cache::ResultCache results(dir.File("cache"), 0);
+  NoControl control;
+  CountingEngine engine(true);
+  const cache::CachedBakeResult first =
+      cache::CachedBake(&results, nullptr).Run(Request(), engine, control);
+  cache::MemoryBlobStore tiny(16);  // smaller than any output
+  const cache::CachedBakeResult hit =
+      cache::CachedBake(&results, &tiny).Run(Request(), engine, control);
+  EXPECT_TRUE(hit.cache_hit);
+  ASSERT_EQ(hit.warnings.size(), first.warnings.size() + 1);
+  EXPECT_NE(hit.warnings.back().find("not kept for fetching"), std::string::npos);
+}
+
 TEST(CachedBake, ManifestWarningsAreReturned) {
-  EXPECT_EQ(cache::ManifestWarnings(R"({"warnings": ["a", "b"]})"),
-            (std::vector<std::string>{"a", "b"}));
-  EXPECT_TRUE(cache::ManifestWarnings(R"({"key": "x"})").empty());
-  EXPECT_TRUE(cache::ManifestWarnings("not json").empty());
+  const auto warnings = [](const char* text) {
+    return cache::ManifestWarnings(nlohmann::json::parse(text, nullptr, false));
+  };
+  EXPECT_EQ(warnings(R"({"warnings": ["a", "b"]})"), (std::vector<std::string>{"a", "b"}));
+  EXPECT_TRUE(warnings(R"({"key": "x"})").empty());
+  EXPECT_TRUE(warnings("not json").empty());
 }
 
 }  // namespace

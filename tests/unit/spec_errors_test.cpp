@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "contract/spec_json.h"
 #include "engine/base/errors.h"
 #include "engine/job/job.h"
 #include "service/spec_convert.h"
@@ -100,6 +101,16 @@ TEST(SpecErrors, NameTheField) {
     for (const char* part : c.must_name)
       EXPECT_NE(msg.find(part), std::string::npos) << c.json << " -> " << msg;
   }
+}
+
+// The duplicate-key check (both the spec and the batch file use it) names the key's path.
+TEST(SpecErrors, DuplicateKeyPaths) {
+  EXPECT_EQ(contract::FirstDuplicateKey(R"({"a": 1, "b": {"c": 1, "c": 2}})"), "b.c");
+  EXPECT_EQ(contract::FirstDuplicateKey(R"({"p": [{"n": 1}, {"n": 2, "f": 1, "f": 2}]})"), "p[].f");
+  EXPECT_EQ(contract::FirstDuplicateKey(R"({"a": 1, "a": 2})"), "a");
+  // The same key in different objects is fine; text that does not parse is left to the parser.
+  EXPECT_FALSE(contract::FirstDuplicateKey(R"({"a": {"x": 1}, "b": {"x": 1}})").has_value());
+  EXPECT_FALSE(contract::FirstDuplicateKey(R"({"a": )").has_value());
 }
 
 TEST(SpecConvert, GoodSpecGivesTheDocumentedJob) {
