@@ -87,9 +87,13 @@ CachedBakeResult CachedBake::Run(CachedBakeRequest request, BakeEngine& engine,
   CachedBakeResult r;
   r.key = key;
   auto t0 = Clock::now();
+  AdmitBake(request.job, request.probe, request.limits, request.cost_limits,
+            context.opencl != nullptr, request.probe_name);
+  // From here every parallel loop of the bake checks for cancellation between its chunks.
+  const engine::InterruptScope interrupt(context.executor, control);
   engine::Job job = std::move(request.job);
-  const engine::Probe probe =
-      engine::LoadProbeFiles(request.probe, job.input, request.limits, request.probe_name);
+  const engine::Probe probe = engine::LoadProbeFiles(request.probe, job.input, request.limits,
+                                                     request.probe_name, &context.executor);
   r.seconds["load"] = SecondsSince(t0);
   const engine::BakeResult result = engine::Bake(probe, std::move(job), context, control);
   for (const auto& [stage, ms] : result.timings_ms) r.seconds[stage] = ms / 1000.0;
@@ -100,7 +104,7 @@ CachedBakeResult CachedBake::Run(CachedBakeRequest request, BakeEngine& engine,
   }
 
   t0 = Clock::now();
-  engine::BakeOutputs encoded = engine::EncodeBakeOutputs(result);
+  engine::BakeOutputs encoded = engine::EncodeBakeOutputs(result, &control);
   for (const engine::OutputFile& f : encoded.files.files()) {
     r.outputs.push_back(
         {f.name, BlobDigest{f.sha256, static_cast<std::int64_t>(f.bytes->size())}, f.bytes});
@@ -126,6 +130,15 @@ CachedBakeResult CachedBake::Run(CachedBakeRequest request, BakeEngine& engine,
   }
   r.seconds["store"] = SecondsSince(t0);
   return r;
+}
+
+engine::JobCost AdmitBake(const engine::Job& job, std::span<const engine::ProbeFile> probe,
+                          const engine::LoadLimits& limits, const engine::CostLimits& cost_limits,
+                          bool opencl, const std::string& name) {
+  const engine::ProbeShape shape = engine::ReadProbeShape(probe, job.input, limits, name);
+  engine::JobCost cost = engine::EstimateJobCost(job, shape, opencl);
+  engine::CheckJobCost(cost, cost_limits);
+  return cost;
 }
 
 }  // namespace probebake::cache

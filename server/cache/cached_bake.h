@@ -30,6 +30,7 @@
 #include "engine/image/image.h"
 #include "engine/image/probe.h"
 #include "engine/pipeline/bake.h"
+#include "engine/pipeline/cost.h"
 
 namespace probebake::cache {
 
@@ -49,6 +50,7 @@ struct CachedBakeRequest {
   std::vector<engine::ProbeFile> probe;  // one file or six faces in face order
   std::string probe_name;                // for messages
   engine::LoadLimits limits;
+  engine::CostLimits cost_limits;  // checked before the probe is decoded (AdmitBake)
   std::string key;        // the key computed on submission for KnownIdentity(), or empty
   bool use_cache = true;  // false: no lookup and no store in the result cache (blobs are kept)
 };
@@ -84,6 +86,13 @@ class CachedBake {
 // "key"). Six files with layout "auto" bake as "faces" and are keyed so.
 std::string BakeKey(engine::Job job, std::span<const engine::ProbeFile> probe,
                     const engine::EngineIdentity& identity);
+
+// Admission by cost (engine/pipeline/cost.h): estimates a bake of `job` over `probe` from the
+// probe's headers on an engine with or without OpenCL and refuses it over `cost_limits`
+// (EngineError kLimitExceeded naming the field and the limit). Returns the estimate.
+engine::JobCost AdmitBake(const engine::Job& job, std::span<const engine::ProbeFile> probe,
+                          const engine::LoadLimits& limits, const engine::CostLimits& cost_limits,
+                          bool opencl, const std::string& name);
 
 // The manifest's warnings (lines about outputs measured over their bound), empty if none (or if
 // `manifest` is not an object).

@@ -82,6 +82,7 @@ int RunBakeCommand(const BakeCommandOptions& options, const v1::BakeSpec* spec) 
     request.probe = ReadProbeFiles(options.probe, request.job.input, options.limits);
     request.probe_name = options.probe;
     request.limits = options.limits;
+    request.cost_limits = options.cost_limits;
     const std::unique_ptr<cache::ResultCache> results = OpenResultCache(options);
     LocalEngine engine(EngineOptionsOf(options));
     cache::CachedBake bake(results.get(), nullptr);

@@ -10,6 +10,7 @@
 #include "commands/local_engine.h"
 #include "engine/image/image.h"
 #include "engine/opencl/runtime.h"
+#include "engine/pipeline/cost.h"
 
 namespace probebake::v1 {
 class BakeSpec;
@@ -23,6 +24,8 @@ struct BakeCommandOptions {
   std::string out;    // output folder (published atomically)
   unsigned threads = 0;
   engine::LoadLimits limits;
+  // Admission by cost, as the daemon's (engine/pipeline/cost.h): the same defaults; 0 = none.
+  engine::CostLimits cost_limits;
   bool quiet = false;
   // OpenCL device (README, "OpenCL"); PROBEBAKE_CL_* variables override it. Without a usable
   // device (or with no_opencl) the bake runs the CPU reference only.

@@ -110,6 +110,7 @@ int RunBatchCommand(const BatchCommandOptions& options) {
       request.probe = ReadProbeFiles(p.file, request.job.input, o.limits);
       request.probe_name = p.file;
       request.limits = o.limits;
+      request.cost_limits = o.cost_limits;
       BatchProgress control(p.name, options.json, o.quiet);
       const cache::CachedBakeResult result = bake.Run(std::move(request), engine, control);
       const fs::path dir = fs::path(o.out) / p.name;

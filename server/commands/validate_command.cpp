@@ -7,6 +7,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
+#include "cache/cached_bake.h"
 #include "commands/probe_files.h"
 #include "engine/base/errors.h"
 #include "service/exit_codes.h"
@@ -22,6 +23,9 @@ int RunValidateCommand(const ValidateCommandOptions& options) {
     nlohmann::json report = {{"valid", true}, {"spec", spec}};
     if (!probe.empty()) {
       const std::vector<engine::ProbeFile> files = ReadProbeFiles(probe, job.input, options.limits);
+      const engine::JobCost cost = cache::AdmitBake(job, files, options.limits,
+                                                    options.cost_limits, !options.no_opencl, probe);
+      report["cost"] = nlohmann::json::parse(engine::JobCostText(cost));
       const ValidationSummary s = ValidateJob(std::move(job), files, options.limits, probe);
       report["probe"] = {{"path", probe},
                          {"digest", s.probe_digest},
@@ -45,9 +49,13 @@ int RunValidateCommand(const ValidateCommandOptions& options) {
                   report["stages"].get<int>());
     } else {
       const auto& p = report["probe"];
-      std::printf("%s with %s: valid (%s %dx%d, face size %d, %d stages)\n", spec.c_str(),
-                  probe.c_str(), p["layout"].get<std::string>().c_str(), p["width"].get<int>(),
-                  p["height"].get<int>(), p["face_size"].get<int>(), report["stages"].get<int>());
+      std::printf("%s with %s: valid (%s %dx%d, face size %d, %d stages; estimated %.0f MiB, "
+                  "%.1f s of work)\n",
+                  spec.c_str(), probe.c_str(), p["layout"].get<std::string>().c_str(),
+                  p["width"].get<int>(), p["height"].get<int>(), p["face_size"].get<int>(),
+                  report["stages"].get<int>(),
+                  report["cost"]["peak_bytes"].get<double>() / double(1 << 20),
+                  report["cost"]["work_seconds"].get<double>());
     }
     return service::kExitOk;
   } catch (const engine::EngineError& e) {

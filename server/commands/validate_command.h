@@ -6,6 +6,7 @@
 #include <string>
 
 #include "engine/image/image.h"
+#include "engine/pipeline/cost.h"
 
 namespace probebake::commands {
 
@@ -14,8 +15,14 @@ struct ValidateCommandOptions {
   std::string spec;
   bool json = false;  // a JSON report on stdout
   engine::LoadLimits limits;
+  // The job's estimated cost is reported (and checked against these) for an engine with an
+  // OpenCL device, or without one with no_opencl.
+  engine::CostLimits cost_limits;
+  bool no_opencl = false;
 };
 
+// With a probe, the report holds the job's estimated cost ("cost": engine/pipeline/cost.h
+// JobCostText), checked against options.cost_limits as a bake would be.
 // Returns the exit code (service/exit_codes.h): 0 valid, 3 invalid (the message names the field
 // or file), 6 over a limit.
 int RunValidateCommand(const ValidateCommandOptions& options);

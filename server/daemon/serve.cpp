@@ -139,7 +139,8 @@ std::unique_ptr<engine::opencl::Runtime> OpenDevice(const ServeConfig& config, L
 
 service::ServiceInfo InfoFor(const ServeConfig& config, const std::string& version,
                              const engine::EngineIdentity& identity, bool opencl, unsigned threads,
-                             const engine::LoadLimits& limits) {
+                             const engine::LoadLimits& limits,
+                             const engine::CostLimits& cost_limits) {
   service::ServiceInfo info;
   info.version = version;
   info.engine_version = identity.engine_version;
@@ -155,6 +156,8 @@ service::ServiceInfo InfoFor(const ServeConfig& config, const std::string& versi
   }
   info.max_blob_bytes = config.max_blob_bytes;
   info.limits = limits;
+  info.cost_limits = cost_limits;
+  info.opencl = opencl;
   return info;
 }
 
@@ -278,13 +281,15 @@ int Serve(ServeConfig config, const std::string& version) {
     limits.max_file_bytes = config.max_blob_bytes;
     limits.max_pixels = config.max_pixels;
     service::ActivityClock activity;
-    service::BakeJobRunner runner(*stores.blobs, limits, metrics, logger, stores.results.get());
+    const engine::CostLimits cost_limits{config.max_job_bytes, config.max_job_work_seconds};
+    service::BakeJobRunner runner(*stores.blobs, limits, cost_limits, metrics, logger,
+                                  stores.results.get());
     service::Scheduler scheduler(
         service::SchedulerOptions{config.max_queued_jobs, config.max_job_seconds,
                                   config.job_retention_seconds},
         contexts, runner, metrics, logger, activity);
     service::ProbeBakeService service(InfoFor(config, version, slots.front()->context.identity,
-                                              opencl != nullptr, threads, limits),
+                                              opencl != nullptr, threads, limits, cost_limits),
                                       *stores.blobs, scheduler, metrics, logger, activity);
 
     std::vector<std::string> bound;

@@ -29,6 +29,10 @@ void VisitFields(Visitor&& v) {
   v("max_queued_jobs", &ServeConfig::max_queued_jobs,
     "Jobs that may wait besides the running ones");
   v("max_job_seconds", &ServeConfig::max_job_seconds, "Longest a job may take (0 = no limit)");
+  v("max_job_bytes", &ServeConfig::max_job_bytes,
+    "Largest estimated peak memory of one job in bytes (0 = no limit)");
+  v("max_job_work_seconds", &ServeConfig::max_job_work_seconds,
+    "Largest estimated work of one job, in seconds of the reference machine (0 = no limit)");
   v("job_retention_seconds", &ServeConfig::job_retention_seconds,
     "How long finished jobs are kept");
   v("max_blob_bytes", &ServeConfig::max_blob_bytes, "Largest upload in bytes");
@@ -147,8 +151,10 @@ void CheckConfig(const ServeConfig& c) {
   if (c.memory_store_bytes < 1) Bad(s, "memory_store_bytes", "must be at least 1");
   if (c.max_blob_bytes < 1) Bad(s, "max_blob_bytes", "must be at least 1");
   if (c.max_pixels < 1) Bad(s, "max_pixels", "must be at least 1");
+  if (c.max_job_bytes < 0) Bad(s, "max_job_bytes", "must not be negative");
   for (const auto& [key, v] : {std::pair{"max_job_seconds", c.max_job_seconds},
                                {"job_retention_seconds", c.job_retention_seconds},
+                               {"max_job_work_seconds", c.max_job_work_seconds},
                                {"shutdown_grace_seconds", c.shutdown_grace_seconds},
                                {"idle_exit_seconds", c.idle_exit_seconds}}) {
     if (!(v >= 0 && v <= 1e7)) Bad(s, key, std::to_string(v) + " is outside [0, 1e7] seconds");

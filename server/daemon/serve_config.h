@@ -41,7 +41,12 @@ struct ServeConfig {
   // Jobs that may wait besides the running ones; one more is RESOURCE_EXHAUSTED.
   std::uint32_t max_queued_jobs = 16;
   // Longest a job may take from submission, in seconds; 0 = only the client's deadline.
-  double max_job_seconds = 0;
+  double max_job_seconds = 900;
+  // Admission by cost (engine/pipeline/cost.h): a job whose estimated peak memory or work is over
+  // these is refused before it is queued (RESOURCE_EXHAUSTED naming the field); 0 = no limit.
+  // The defaults let max_concurrent_bakes jobs and the blob stores fit a 24 GiB machine.
+  std::int64_t max_job_bytes = std::int64_t{4} << 30;
+  double max_job_work_seconds = 300;
   // How long finished jobs stay visible to WatchJob / GetJob / fetch, in seconds.
   double job_retention_seconds = 600;
   // Largest blob an upload may be, in bytes (also the largest probe file).

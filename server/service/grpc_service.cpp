@@ -1,5 +1,7 @@
 #include "service/grpc_service.h"
 
+#include "cache/cached_bake.h"
+
 #include <algorithm>
 #include <chrono>
 #include <limits>
@@ -405,6 +407,13 @@ grpc::Status ProbeBakeService::PrepareJob(const v1::BakeRequest& request, JobInp
   input->skip_cache = request.skip_cache();
   input->probe_name = request.probe_name().empty() ? FromProto(*digests[0].second).ToString()
                                                    : request.probe_name();
+  // Admission by cost, before the job is queued: from the spec and the probe's headers.
+  try {
+    cache::AdmitBake(input->job, input->files, info_.limits, info_.cost_limits, info_.opencl,
+                     input->probe_name);
+  } catch (const engine::EngineError& e) {
+    return ToGrpcStatus(e);
+  }
   return Status::OK;
 }
 
@@ -495,6 +504,8 @@ grpc::ServerUnaryReactor* ProbeBakeService::ServerInfo(grpc::CallbackServerConte
   limits->set_max_concurrent_bakes(scheduler_.max_concurrent());
   limits->set_max_queued_jobs(scheduler_.max_queued());
   limits->set_max_job_seconds(scheduler_.max_job_seconds());
+  limits->set_max_job_bytes(info_.cost_limits.max_job_bytes);
+  limits->set_max_job_work_seconds(info_.cost_limits.max_job_work_seconds);
   for (const std::string& p : info_.profiles) response->add_profiles(p);
   response->set_queued_jobs(static_cast<std::uint32_t>(scheduler_.queued()));
   response->set_running_jobs(static_cast<std::uint32_t>(scheduler_.running()));

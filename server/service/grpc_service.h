@@ -10,6 +10,7 @@
 #include "cache/blob_store.h"
 #include "contract/protocol.h"
 #include "engine/image/image.h"
+#include "engine/pipeline/cost.h"
 #include "probebake/v1/service.grpc.pb.h"
 #include "service/activity.h"
 #include "service/logger.h"
@@ -32,6 +33,8 @@ struct ServiceInfo {
   std::vector<std::string> profiles;
   std::int64_t max_blob_bytes = std::int64_t{1} << 30;
   engine::LoadLimits limits;  // applied to every probe
+  engine::CostLimits cost_limits;  // admission of every job (engine/pipeline/cost.h)
+  bool opencl = false;             // the bake slots have an OpenCL device
 };
 
 class ProbeBakeService final : public v1::ProbeBake::CallbackService {

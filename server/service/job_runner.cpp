@@ -34,8 +34,10 @@ void ServiceJobControl::Check() {
 }
 
 BakeJobRunner::BakeJobRunner(cache::BlobStore& store, engine::LoadLimits limits,
-                             ServiceMetrics& metrics, Logger& logger, cache::ResultCache* results)
+                             engine::CostLimits cost_limits, ServiceMetrics& metrics,
+                             Logger& logger, cache::ResultCache* results)
     : limits_(limits),
+      cost_limits_(cost_limits),
       metrics_(metrics),
       logger_(logger),
       // The outputs go to the store clients fetch from even when the result cache refuses them.
@@ -65,6 +67,7 @@ void BakeJobRunner::Run(Job& job, engine::EngineContext& context) {
     request.probe = job.input().files;
     request.probe_name = job.input().probe_name;
     request.limits = limits_;
+    request.cost_limits = cost_limits_;
     request.key = job.input().key;
     request.use_cache = !job.input().skip_cache;
     job.PostStarted(static_cast<std::uint32_t>(engine::StageCount(request.job)));

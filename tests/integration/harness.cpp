@@ -6,6 +6,7 @@
 #include <netinet/in.h>
 #include <signal.h>
 #include <sys/socket.h>
+#include <sys/resource.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -84,8 +85,10 @@ std::optional<int> Process::Wait(std::chrono::milliseconds timeout) {
   const auto until = std::chrono::steady_clock::now() + timeout;
   for (;;) {
     int status = 0;
-    const pid_t r = ::waitpid(pid_, &status, WNOHANG);
+    struct rusage usage {};
+    const pid_t r = ::wait4(pid_, &status, WNOHANG, &usage);
     if (r == pid_) {
+      max_rss_bytes_ = static_cast<std::int64_t>(usage.ru_maxrss) * 1024;
       exit_code_ = WIFEXITED(status) ? WEXITSTATUS(status) : 128 + WTERMSIG(status);
       return exit_code_;
     }
@@ -104,6 +107,7 @@ ProcessResult RunProcess(const std::vector<std::string>& argv, const EnvChanges&
   ProcessResult r;
   const auto code = p.Wait(timeout);
   r.exit_code = code ? *code : -1;
+  r.max_rss_bytes = p.max_rss_bytes();
   r.out = p.Stdout();
   r.err = p.Stderr();
   return r;

@@ -7,6 +7,7 @@
 #include <sys/types.h>
 
 #include <chrono>
+#include <cstdint>
 #include <functional>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -52,15 +53,19 @@ class Process {
   std::optional<int> Wait(std::chrono::milliseconds timeout);
   std::string Stdout() const;
   std::string Stderr() const;
+  // The process's peak resident set (getrusage ru_maxrss) once it has exited, else 0.
+  std::int64_t max_rss_bytes() const { return max_rss_bytes_; }
 
  private:
   pid_t pid_ = -1;
   std::optional<int> exit_code_;
+  std::int64_t max_rss_bytes_ = 0;
   std::string stdout_path_, stderr_path_;
 };
 
 struct ProcessResult {
   int exit_code = -1;  // -1: killed after the timeout
+  std::int64_t max_rss_bytes = 0;  // peak resident set of the process
   std::string out;
   std::string err;
 };

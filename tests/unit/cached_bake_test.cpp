@@ -4,6 +4,7 @@
 // key known before opening equals the live key. On the CPU reference (no OpenCL), small sizes.
 #include "cache/cached_bake.h"
 
+#include <atomic>
 #include <gtest/gtest.h>
 
 #include <memory>
@@ -45,7 +46,7 @@ class NoControl final : public engine::JobControl {
   void Check() override {
     if (++checks == fail_at) throw engine::EngineError(engine::ErrorCode::kCancelled, "cancelled");
   }
-  int checks = 0;
+  std::atomic<int> checks = 0;
   int fail_at = -1;
 };
 

@@ -9,6 +9,7 @@ struct Executor::Batch {
   std::size_t n = 0;
   std::size_t grain = 1;
   const std::function<void(std::size_t, std::size_t)>* body = nullptr;
+  const std::function<void()>* interrupt = nullptr;
   std::atomic<std::size_t> next{0};
   std::atomic<bool> failed{false};
   std::exception_ptr error;
@@ -36,6 +37,7 @@ void Executor::RunChunks(Batch& batch) {
     const std::size_t begin = batch.next.fetch_add(batch.grain);
     if (begin >= batch.n || batch.failed.load()) return;
     try {
+      if (batch.interrupt) (*batch.interrupt)();
       (*batch.body)(begin, std::min(batch.n, begin + batch.grain));
     } catch (...) {
       std::lock_guard lock(batch.error_mutex);
@@ -73,6 +75,7 @@ void Executor::ParallelFor(std::size_t n, std::size_t grain,
   batch.n = n;
   batch.grain = std::max<std::size_t>(1, grain);
   batch.body = &body;
+  if (interrupt_) batch.interrupt = &interrupt_;
   if (!workers_.empty() && n > batch.grain) {
     {
       std::lock_guard lock(mutex_);
@@ -88,6 +91,11 @@ void Executor::ParallelFor(std::size_t n, std::size_t grain,
     RunChunks(batch);
   }
   if (batch.error) std::rethrow_exception(batch.error);
+}
+
+void Executor::SetInterrupt(std::function<void()> check) {
+  std::lock_guard run_lock(run_mutex_);
+  interrupt_ = std::move(check);
 }
 
 }  // namespace probebake::engine

@@ -29,6 +29,12 @@ class Executor {
   void ParallelFor(std::size_t n, std::size_t grain,
                    const std::function<void(std::size_t, std::size_t)>& body);
 
+  // While set, `check` runs before every chunk of every ParallelFor, on the thread that runs the
+  // chunk (it must be thread-safe); an exception it throws ends the ParallelFor like a chunk's
+  // would, so a cancelled job stops within one chunk of any parallel loop. Set for the time of
+  // a job with InterruptScope.
+  void SetInterrupt(std::function<void()> check);
+
  private:
   struct Batch;
   void WorkerLoop();
@@ -41,6 +47,7 @@ class Executor {
   std::size_t generation_ = 0;
   bool stop_ = false;
   std::mutex run_mutex_;  // one ParallelFor at a time per executor
+  std::function<void()> interrupt_;  // written only while no ParallelFor runs
 };
 
 // Progress and cancellation for one job. Check() throws EngineError(kCancelled or
@@ -51,6 +58,20 @@ class JobControl {
   // Stage `stage` (1-based) of `stages`, `fraction` in [0, 1] of that stage.
   virtual void Progress(std::string_view name, int stage, int stages, double fraction) = 0;
   virtual void Check() = 0;
+};
+
+// Makes every chunk of `executor`'s parallel loops check `control` for the scope's lifetime.
+class InterruptScope {
+ public:
+  InterruptScope(Executor& executor, JobControl& control) : executor_(executor) {
+    executor_.SetInterrupt([&control] { control.Check(); });
+  }
+  ~InterruptScope() { executor_.SetInterrupt(nullptr); }
+  InterruptScope(const InterruptScope&) = delete;
+  InterruptScope& operator=(const InterruptScope&) = delete;
+
+ private:
+  Executor& executor_;
 };
 
 // A JobControl that never cancels and ignores progress.

@@ -127,8 +127,14 @@ std::optional<std::pair<std::int64_t, std::int64_t>> ExrDataWindowSize(
 
 }  // namespace
 
-Image DecodeImage(std::span<const std::byte> bytes, const LoadLimits& limits,
-                  const std::string& name) {
+namespace {
+
+// An OpenImageIO reader opened on `bytes` with its header read into `spec`, after the format,
+// file size and header size checks.
+std::unique_ptr<OIIO::ImageInput> OpenImage(std::span<const std::byte> bytes,
+                                            const LoadLimits& limits, const std::string& name,
+                                            OIIO::Filesystem::IOMemReader& proxy,
+                                            OIIO::ImageSpec& spec) {
   ConfigureOiioOnce();
   if (static_cast<std::int64_t>(bytes.size()) > limits.max_file_bytes) {
     throw EngineError(ErrorCode::kLimitExceeded, name + ": " + std::to_string(bytes.size()) +
@@ -157,19 +163,36 @@ Image DecodeImage(std::span<const std::byte> bytes, const LoadLimits& limits,
   const char* reader = format == ImageFormat::kOpenExr ? "openexr" : "hdr";
   auto in = OIIO::ImageInput::create(reader);
   if (!in) throw EngineError(ErrorCode::kInternal, std::string("no OpenImageIO reader ") + reader);
-  OIIO::Filesystem::IOMemReader proxy(const_cast<std::byte*>(bytes.data()), bytes.size());
   OIIO::ImageSpec config;
-  OIIO::ImageSpec spec;
   if (!in->supports("ioproxy") || !in->set_ioproxy(&proxy) || !in->open(name, spec, config)) {
     std::string err = in->geterror();
     throw EngineError(ErrorCode::kMalformedInput,
                       name + ": cannot decode header" + (err.empty() ? "" : ": " + err));
   }
-  const int w = spec.width, h = spec.height, nc = spec.nchannels;
-  if (w <= 0 || h <= 0 || nc <= 0) {
+  if (spec.width <= 0 || spec.height <= 0 || spec.nchannels <= 0) {
     throw EngineError(ErrorCode::kMalformedInput, name + ": empty image");
   }
-  CheckImageLimits(w, h, nc, limits, name);
+  CheckImageLimits(spec.width, spec.height, spec.nchannels, limits, name);
+  return in;
+}
+
+}  // namespace
+
+ImageHeader ReadImageHeader(std::span<const std::byte> bytes, const LoadLimits& limits,
+                            const std::string& name) {
+  OIIO::Filesystem::IOMemReader proxy(const_cast<std::byte*>(bytes.data()), bytes.size());
+  OIIO::ImageSpec spec;
+  auto in = OpenImage(bytes, limits, name, proxy, spec);
+  in->close();
+  return ImageHeader{spec.width, spec.height, spec.nchannels};
+}
+
+Image DecodeImage(std::span<const std::byte> bytes, const LoadLimits& limits,
+                  const std::string& name) {
+  OIIO::Filesystem::IOMemReader proxy(const_cast<std::byte*>(bytes.data()), bytes.size());
+  OIIO::ImageSpec spec;
+  auto in = OpenImage(bytes, limits, name, proxy, spec);
+  const int w = spec.width, h = spec.height, nc = spec.nchannels;
   // Pick R, G, B by name when present, else the first three (grey for 1-2 channels).
   int ch[3] = {0, std::min(1, nc - 1), std::min(2, nc - 1)};
   if (nc < 3) ch[1] = ch[2] = 0;
@@ -213,7 +236,7 @@ float ClampToHalfRange(float v, std::int64_t& clamped) {
 }
 
 std::string EncodeExr(int width, int height, std::span<const float> rgb, PixelType pixel,
-                      std::int64_t* clamped_out) {
+                      std::int64_t* clamped_out, JobControl* control) {
   ConfigureOiioOnce();
   std::int64_t clamped = 0;
   std::vector<float> clamped_copy;
@@ -238,9 +261,18 @@ std::string EncodeExr(int width, int height, std::span<const float> rgb, PixelTy
     throw EngineError(ErrorCode::kInternal,
                       "EXR encoder: cannot open" + (out ? ": " + out->geterror() : std::string()));
   }
-  if (!out->write_image(OIIO::TypeDesc::FLOAT, data.data()) || !out->close()) {
-    throw EngineError(ErrorCode::kInternal, "EXR encoder: " + out->geterror());
+  // Bands of 64 scanlines (four ZIP blocks of 16) when a control is to be checked between them;
+  // the bytes are the same as from one write_image.
+  const int band = control ? 64 : height;
+  for (int y = 0; y < height; y += band) {
+    if (control) control->Check();
+    const int end = std::min(height, y + band);
+    const float* rows = data.data() + static_cast<std::size_t>(y) * width * 3;
+    if (!out->write_scanlines(y, end, 0, OIIO::TypeDesc::FLOAT, rows)) {
+      throw EngineError(ErrorCode::kInternal, "EXR encoder: " + out->geterror());
+    }
   }
+  if (!out->close()) throw EngineError(ErrorCode::kInternal, "EXR encoder: " + out->geterror());
   if (clamped_out) *clamped_out = clamped;
   return std::string(bytes.begin(), bytes.end());
 }
@@ -253,9 +285,9 @@ std::int64_t WriteExr(const std::string& path, int width, int height, std::span<
 }
 
 std::int64_t AddCubeExr(OutputFiles& out, const std::string& name, const CubeMap& cube,
-                        PixelType pixel) {
+                        PixelType pixel, JobControl* control) {
   std::int64_t clamped = 0;
-  out.Add(name, EncodeExr(cube.size, 6 * cube.size, cube.texels, pixel, &clamped));
+  out.Add(name, EncodeExr(cube.size, 6 * cube.size, cube.texels, pixel, &clamped, control));
   return clamped;
 }
 

@@ -8,6 +8,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/base/executor.h"
 #include "engine/base/output_files.h"
 #include "engine/cubemap/cubemap.h"
 #include "engine/job/job.h"
@@ -46,6 +47,18 @@ ImageFormat DetectImageFormat(std::span<const std::byte> bytes);
 Image DecodeImage(std::span<const std::byte> bytes, const LoadLimits& limits,
                   const std::string& name);
 
+// The size and channel count a file's header declares, read without decoding any pixel (the
+// admission of a bake estimates its cost from it). The same format, size and limit checks as
+// DecodeImage, so a header it accepts is one DecodeImage does not refuse for its size.
+// Throws EngineError: kUnsupportedFormat, kMalformedInput, kLimitExceeded.
+struct ImageHeader {
+  int width = 0;
+  int height = 0;
+  int channels = 0;
+};
+ImageHeader ReadImageHeader(std::span<const std::byte> bytes, const LoadLimits& limits,
+                            const std::string& name);
+
 // Reads a whole file (refusing one over limits.max_file_bytes). Throws EngineError
 // (kUnreadableInput, kLimitExceeded).
 std::vector<std::byte> ReadFileBytes(const std::string& path, const LoadLimits& limits);
@@ -58,9 +71,11 @@ float ClampToHalfRange(float v, std::int64_t& clamped);
 
 // An RGB image encoded as OpenEXR (float32 or half, ZIP compression, no capture date, so equal
 // pixels give equal bytes). `clamped` (may be null) receives the number of channel values clamped
-// to kHalfMax for half output. Throws EngineError(kInternal) if the encoder fails.
+// to kHalfMax for half output. With `control`, the image is written in bands of scanlines and
+// control->Check() runs between them (a large level is minutes of single-threaded ZIP; a cancel
+// must not wait for it). Throws EngineError(kInternal) if the encoder fails.
 std::string EncodeExr(int width, int height, std::span<const float> rgb, PixelType pixel,
-                      std::int64_t* clamped = nullptr);
+                      std::int64_t* clamped = nullptr, JobControl* control = nullptr);
 
 // EncodeExr written to `path`; returns the clamp count. Throws EngineError(kIo).
 std::int64_t WriteExr(const std::string& path, int width, int height, std::span<const float> rgb,
@@ -69,7 +84,7 @@ std::int64_t WriteExr(const std::string& path, int width, int height, std::span<
 // The canonical form of one cube level, S x 6S with the faces stacked in face order, added to
 // `out` as `name`; returns the clamp count.
 std::int64_t AddCubeExr(OutputFiles& out, const std::string& name, const CubeMap& cube,
-                        PixelType pixel);
+                        PixelType pixel, JobControl* control = nullptr);
 
 // Reads an EXR/HDR file from disk into an Image (for tests and tools; same checks as DecodeImage).
 Image ReadImageFile(const std::string& path, const LoadLimits& limits = {});

@@ -189,7 +189,7 @@ std::array<float, 3> SampleLatLongFootprint(const Image& img, const glm::dvec3& 
 
 }  // namespace
 
-CubeMap LatLongToCube(const Image& latlong, int size, double rotation_deg) {
+CubeMap LatLongToCube(const Image& latlong, int size, double rotation_deg, Executor* executor) {
   // Sample spacing: a cube texel spans at most 2/S radians (face centre); a lat-long pixel spans
   // pi/H in latitude. k sub-samples per axis keep the spacing under half a source pixel in
   // latitude; in longitude each tap averages over the sample's own width (SampleLatLongFootprint).
@@ -206,9 +206,13 @@ CubeMap LatLongToCube(const Image& latlong, int size, double rotation_deg) {
   const auto corner = [](double x, double y) {
     return std::atan2(x * y, std::sqrt(x * x + y * y + 1.0));
   };
-  std::vector<double> a_top(k + 1), a_bottom(k + 1);
-  for (int f = 0; f < kFaceCount; ++f) {
-    for (int j = 0; j < size; ++j) {
+  // One texel row (face f, row j) per item: rows are independent, so the result does not depend
+  // on how they are spread over threads.
+  const auto rows = [&](std::size_t begin, std::size_t end) {
+    std::vector<double> a_top(k + 1), a_bottom(k + 1);
+    for (std::size_t item = begin; item < end; ++item) {
+      const int f = static_cast<int>(item / static_cast<std::size_t>(size));
+      const int j = static_cast<int>(item % static_cast<std::size_t>(size));
       for (int i = 0; i < size; ++i) {
         double acc[3] = {0, 0, 0}, wsum = 0;
         const auto corner_row = [&](int gj, std::vector<double>& row) {
@@ -235,6 +239,15 @@ CubeMap LatLongToCube(const Image& latlong, int size, double rotation_deg) {
         for (int c = 0; c < 3; ++c) o[c] = static_cast<float>(acc[c] / wsum);
       }
     }
+  };
+  const std::size_t row_count = static_cast<std::size_t>(kFaceCount) * size;
+  if (executor) {
+    // About 64 rows a chunk at face size 2048 (k = 2): a few ms each, so a cancel checked by the
+    // executor between chunks takes effect at once.
+    const std::size_t grain = std::max<std::size_t>(1, (1u << 17) / (static_cast<std::size_t>(size) * k * k));
+    executor->ParallelFor(row_count, grain, rows);
+  } else {
+    rows(0, row_count);
   }
   return cube;
 }
@@ -322,7 +335,8 @@ CubeMap FitCubeSize(CubeMap cube, const InputOptions& options, const std::string
 namespace {
 
 Probe LoadOne(std::span<const std::byte> bytes, const InputOptions& options,
-              const LoadLimits& limits, const std::string& name, std::string digest) {
+              const LoadLimits& limits, const std::string& name, std::string digest,
+              Executor* executor = nullptr) {
   if (options.layout == Layout::kFaces) {
     throw EngineError(ErrorCode::kInvalidSpec,
                       "input.layout: \"faces\" needs six face files, " + name + " is one file");
@@ -345,7 +359,7 @@ Probe LoadOne(std::span<const std::byte> bytes, const InputOptions& options,
     case Layout::kLatLong: {
       if (img.width != 2 * img.height) throw shape_error("2:1");
       const int size = options.face_size.value_or(DefaultLatLongFaceSize(img.width));
-      probe.cube = LatLongToCube(img, size, options.rotation_deg);
+      probe.cube = LatLongToCube(img, size, options.rotation_deg, executor);
       return probe;
     }
     case Layout::kCubeStack: {
@@ -472,14 +486,45 @@ void ResolveProbeLayout(InputOptions& options, std::size_t file_count, const std
 }
 
 Probe LoadProbeFiles(std::span<const ProbeFile> files, InputOptions& options,
-                     const LoadLimits& limits, const std::string& name) {
+                     const LoadLimits& limits, const std::string& name, Executor* executor) {
   ResolveProbeLayout(options, files.size(), name);
   if (files.size() == 6) {
     std::array<std::span<const std::byte>, 6> spans;
     for (int f = 0; f < 6; ++f) spans[f] = BytesOf(*files[f].bytes);
     return LoadFaces(spans, options, limits, name, ProbeDigest(files));
   }
-  return LoadOne(BytesOf(*files[0].bytes), options, limits, name, ProbeDigest(files));
+  return LoadOne(BytesOf(*files[0].bytes), options, limits, name, ProbeDigest(files), executor);
+}
+
+ProbeShape ReadProbeShape(std::span<const ProbeFile> files, InputOptions options,
+                          const LoadLimits& limits, const std::string& name) {
+  ResolveProbeLayout(options, files.size(), name);
+  if (files.empty()) throw EngineError(ErrorCode::kInvalidSpec, name + ": no probe file");
+  const ImageHeader h = ReadImageHeader(BytesOf(*files[0].bytes), limits, name);
+  ProbeShape shape;
+  shape.width = h.width;
+  shape.height = h.height;
+  shape.channels = h.channels;
+  shape.files = static_cast<int>(files.size());
+  shape.layout =
+      options.layout == Layout::kAuto ? DetectLayout(h.width, h.height, name) : options.layout;
+  switch (shape.layout) {
+    case Layout::kLatLong:
+      shape.native_face = DefaultLatLongFaceSize(h.width);
+      break;
+    case Layout::kCrossH:
+      shape.native_face = h.width / 4;
+      break;
+    case Layout::kCrossV:
+      shape.native_face = h.width / 3;
+      break;
+    default:  // cube_stack and faces: a face is as wide as the image
+      shape.native_face = h.width;
+      break;
+  }
+  shape.native_face = std::max(shape.native_face, 1);
+  shape.face_size = options.face_size.value_or(shape.native_face);
+  return shape;
 }
 
 }  // namespace probebake::engine

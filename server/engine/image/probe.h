@@ -10,6 +10,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/base/executor.h"
 #include "engine/cubemap/cubemap.h"
 #include "engine/image/image.h"
 #include "engine/job/job.h"
@@ -73,8 +74,27 @@ void ResolveProbeLayout(InputOptions& options, std::size_t file_count, const std
 // The probe of one image file or six face files in face order, as every bake loads it; the
 // digest is ProbeDigest(files), nothing is hashed again. The layout is checked and resolved by
 // ResolveProbeLayout. Throws EngineError naming the field or file.
+// `executor` (may be null) runs the lat-long resampling.
 Probe LoadProbeFiles(std::span<const ProbeFile> files, InputOptions& options,
-                     const LoadLimits& limits, const std::string& name);
+                     const LoadLimits& limits, const std::string& name,
+                     Executor* executor = nullptr);
+
+// What a probe's headers say about the bake before any pixel is decoded: the first file's size
+// and channels, the layout (`auto` detected), the face size the input arrives at (`native_face`,
+// the lat-long's default) and the face size it is baked at (`input.face_size`, else native).
+// Admission estimates a job's cost from it (engine/pipeline/cost.h). Throws EngineError as
+// LoadProbeFiles would for a refused layout, format or size.
+struct ProbeShape {
+  int width = 0;
+  int height = 0;
+  int channels = 0;
+  int files = 1;
+  Layout layout = Layout::kAuto;
+  int native_face = 0;
+  int face_size = 0;
+};
+ProbeShape ReadProbeShape(std::span<const ProbeFile> files, InputOptions options,
+                          const LoadLimits& limits, const std::string& name);
 
 // Lat-long image -> cube of face size `size`: each texel is the solid-angle-weighted mean of k x k
 // sub-texel samples (k chosen so samples are no further apart than half a source pixel in
@@ -82,7 +102,9 @@ Probe LoadProbeFiles(std::span<const ProbeFile> files, InputOptions& options,
 // widened to the sample's own width where that spans more than a pixel (towards the poles), so
 // narrow polar pixels are averaged, not point-sampled. `rotation_deg` rotates the probe about +Y,
 // positive turning +Z towards +X: out(d) = in(R(-rotation) d).
-CubeMap LatLongToCube(const Image& latlong, int size, double rotation_deg = 0.0);
+// With `executor` the rows are spread over its threads (and its interrupt checked between them).
+CubeMap LatLongToCube(const Image& latlong, int size, double rotation_deg = 0.0,
+                      Executor* executor = nullptr);
 
 // Cube -> lat-long image (previews, round-trip tests): each pixel averages 2x2 bilinear cube taps.
 Image CubeToLatLong(const CubeMap& cube, int width, int height);

@@ -26,6 +26,8 @@ double MsSince(Clock::time_point t0) {
 // Every tile kernel runs with this local size, so PoCL compiles one work-group function per kernel
 // (once per process, and cached on disk): each new local size would cost a compilation.
 constexpr std::size_t kLocalSize = 1;
+// Target duration of one gather dispatch (RunTiles): the cancellation latency it adds.
+constexpr double kDispatchSeconds = 0.2;
 // Texels per SH work-item (a multiple of 8, the lanes of the kernel's float8).
 constexpr std::uint32_t kShChunk = 2048;
 // Smallest alpha^2 the float kernels use: below it every GGX lobe is far narrower than any texel,
@@ -141,12 +143,22 @@ HostVector<float> RunTiles(DeviceSource::Impl& s, const char* name, std::size_t 
   Buffer out = s.runtime.NewBuffer(CL_MEM_WRITE_ONLY, host.size() * sizeof(float));
   KernelLaunch kernel(s.runtime, name);
   const auto count = static_cast<cl_uint>(tile_count);
-  const std::size_t batch = std::max<std::size_t>(256, (tile_count + 7) / 8);
-  for (std::size_t begin = 0; begin < tile_count; begin += batch) {
+  // Dispatches of about kDispatchSeconds each, so that a cancel waits at most about that long
+  // whatever the job: the first batch is small and each next one is sized from the rate the
+  // previous one ran at (growing at most fourfold). Tiles are independent: the split does not
+  // change a value.
+  std::size_t batch = std::min<std::size_t>(tile_count, 64);
+  for (std::size_t begin = 0; begin < tile_count;) {
     if (control) control->Check();
+    const std::size_t n = std::min(batch, tile_count - begin);
+    const auto t0 = Clock::now();
     set_args(kernel, static_cast<cl_uint>(begin), count, out);
-    kernel.Enqueue(s.queue, {std::min(batch, tile_count - begin)}, {}, {kLocalSize});
+    kernel.Enqueue(s.queue, {n}, {}, {kLocalSize});
     Finish(s.queue, name);
+    begin += n;
+    const double seconds = std::max(1e-4, MsSince(t0) / 1e3);
+    const double next = static_cast<double>(n) * kDispatchSeconds / seconds;
+    batch = std::clamp<std::size_t>(static_cast<std::size_t>(next), 16, 4 * n);
   }
   ReadBuffer(s.queue, out, host.data(), host.size() * sizeof(float), name);
   return host;

@@ -69,7 +69,7 @@ nlohmann::json ShJson(const ShCoefficients& sh) {
 
 }  // namespace
 
-BakeOutputs EncodeBakeOutputs(const BakeResult& result) {
+BakeOutputs EncodeBakeOutputs(const BakeResult& result, JobControl* control) {
   const Job& job = result.job;
   BakeOutputs outputs;
   OutputFiles& files = outputs.files;
@@ -94,7 +94,7 @@ BakeOutputs EncodeBakeOutputs(const BakeResult& result) {
   std::int64_t half_clamped = 0;
   if (result.irradiance) {
     const std::string file = "irradiance.exr";
-    half_clamped += AddCubeExr(files, file, *result.irradiance, job.pixel);
+    half_clamped += AddCubeExr(files, file, *result.irradiance, job.pixel, control);
     m["irradiance"] = {{"file", file},
                        {"size", result.irradiance->size},
                        {"profile", ProfileName(job.irradiance->profile)}};
@@ -114,7 +114,7 @@ BakeOutputs EncodeBakeOutputs(const BakeResult& result) {
     nlohmann::json levels = nlohmann::json::array();
     for (std::size_t i = 0; i < result.specular.size(); ++i) {
       const std::string file = "specular_" + std::to_string(i) + ".exr";
-      half_clamped += AddCubeExr(files, file, result.specular[i].cube, job.pixel);
+      half_clamped += AddCubeExr(files, file, result.specular[i].cube, job.pixel, control);
       levels.push_back({{"file", file},
                         {"size", result.specular[i].cube.size},
                         {"kernel", KernelJson(result.specular[i].kernel)}});

@@ -27,8 +27,9 @@ struct BakeOutputs {
   nlohmann::json manifest;  // the parsed form of files' manifest.json
 };
 
-// Encodes every output `result.job` asks for and the manifest. Throws EngineError.
-BakeOutputs EncodeBakeOutputs(const BakeResult& result);
+// Encodes every output `result.job` asks for and the manifest; `control` (may be null) is checked
+// while the cube files are encoded. Throws EngineError.
+BakeOutputs EncodeBakeOutputs(const BakeResult& result, JobControl* control = nullptr);
 
 // EncodeBakeOutputs written into `dir` (which must exist); returns the manifest. Throws
 // EngineError(kIo).
