@@ -16,6 +16,19 @@ if(PROBEBAKE_WERROR)
   list(APPEND PROBEBAKE_WARNINGS -Werror)
 endif()
 
+# The libFuzzer tree (scripts/fuzz.sh; tests/fuzz/CMakeLists.txt): clang, every object
+# instrumented for coverage and built with AddressSanitizer and UndefinedBehaviorSanitizer.
+option(PROBEBAKE_FUZZ "Build the libFuzzer targets of tests/fuzz (clang only)" OFF)
+set(PROBEBAKE_FUZZ_SECONDS 20 CACHE STRING "Seconds the fuzz_run test gives each fuzz target")
+if(PROBEBAKE_FUZZ)
+  if(NOT CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+    message(FATAL_ERROR "PROBEBAKE_FUZZ needs clang (-DCMAKE_CXX_COMPILER=clang++)")
+  endif()
+  set(PROBEBAKE_WARNINGS -Wall)
+  add_compile_options(-fsanitize=fuzzer-no-link,address,undefined -fno-omit-frame-pointer)
+  add_link_options(-fsanitize=address,undefined)
+endif()
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(Dependencies)
 include(EmbedKernels)

@@ -38,7 +38,9 @@ add_library(probebake_service STATIC
   service/logger.cpp
   service/metrics.cpp
   service/scheduler.cpp
-  service/status.cpp)
+  service/status.cpp
+  service/upload_assembler.cpp
+  service/uploads.cpp)
 target_include_directories(probebake_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(probebake_service PRIVATE ${PROBEBAKE_WARNINGS})
 target_link_libraries(probebake_service PUBLIC

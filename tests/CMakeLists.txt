@@ -42,6 +42,8 @@ add_test(NAME layering_self_test COMMAND Python3::Interpreter
          --repo ${PROJECT_SOURCE_DIR} --layers ${CMAKE_BINARY_DIR}/engine_layers.txt)
 set_tests_properties(layering layering_self_test PROPERTIES LABELS unit)
 
+add_subdirectory(fuzz)
+
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
 endif()

@@ -21,6 +21,25 @@ using engine::ErrorCode;
 
 bool IsTemporaryName(const std::string& filename) { return filename.rfind(".tmp-", 0) == 0; }
 
+namespace {
+
+// A failed write of the store: a full file system is kStorageFull (retryable: RESOURCE_EXHAUSTED
+// for a client), anything else kIo. The message names the file within the store, never the
+// store's own path (a client sees it).
+[[noreturn]] void ThrowWriteError(const fs::path& target, const char* what, int err) {
+  const std::string file = target.parent_path().filename().string() + "/" +
+                           target.filename().string();
+  if (err == ENOSPC || err == EDQUOT) {
+    throw EngineError(ErrorCode::kStorageFull,
+                      std::string("the server's cache storage is full (") + std::strerror(err) +
+                          " writing " + file + "); nothing was stored: retry later or elsewhere");
+  }
+  throw EngineError(ErrorCode::kIo,
+                    "cache store: " + std::string(what) + " " + file + ": " + std::strerror(err));
+}
+
+}  // namespace
+
 void WriteFileAtomic(const fs::path& target, std::string_view bytes, std::uint64_t unique) {
   std::error_code ec;
   fs::create_directories(target.parent_path(), ec);
@@ -28,9 +47,7 @@ void WriteFileAtomic(const fs::path& target, std::string_view bytes, std::uint64
       target.parent_path() / (".tmp-" + target.filename().string() + "-" +
                               std::to_string(::getpid()) + "-" + std::to_string(unique));
   const int fd = ::open(tmp.c_str(), O_WRONLY | O_CREAT | O_EXCL | O_CLOEXEC, 0644);
-  if (fd < 0) {
-    throw EngineError(ErrorCode::kIo, tmp.string() + ": cannot create: " + std::strerror(errno));
-  }
+  if (fd < 0) ThrowWriteError(target, "cannot create", errno);
   const char* p = bytes.data();
   std::size_t left = bytes.size();
   int err = 0;
@@ -48,13 +65,12 @@ void WriteFileAtomic(const fs::path& target, std::string_view bytes, std::uint64
   ::close(fd);
   if (err != 0) {
     fs::remove(tmp, ec);
-    throw EngineError(ErrorCode::kIo, tmp.string() + ": cannot write: " + std::strerror(err));
+    ThrowWriteError(target, "cannot write", err);
   }
   if (::rename(tmp.c_str(), target.c_str()) != 0) {
     err = errno;
     fs::remove(tmp, ec);
-    throw EngineError(ErrorCode::kIo,
-                      target.string() + ": cannot rename into place: " + std::strerror(err));
+    ThrowWriteError(target, "cannot rename into place", err);
   }
   // The rename itself is durable once the folder is synced.
   const int dir = ::open(target.parent_path().c_str(), O_RDONLY | O_DIRECTORY | O_CLOEXEC);

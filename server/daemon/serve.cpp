@@ -155,6 +155,9 @@ service::ServiceInfo InfoFor(const ServeConfig& config, const std::string& versi
     info.profiles.emplace_back(engine::ProfileName(engine::Profile::kBruteForce));
   }
   info.max_blob_bytes = config.max_blob_bytes;
+  info.uploads = service::UploadLimitOptions{config.max_upload_buffer_bytes,
+                                             config.max_uploads_per_client,
+                                             config.upload_idle_seconds};
   info.limits = limits;
   info.cost_limits = cost_limits;
   info.opencl = opencl;
@@ -197,7 +200,8 @@ std::unique_ptr<grpc::Server> StartServer(const ServeConfig& config, grpc::Servi
 
 // Serves until SIGTERM / SIGINT, or until idle for idle_exit_seconds; returns why it stopped.
 std::string ServeUntilStopped(const ServeConfig& config, service::Scheduler& scheduler,
-                              service::ActivityClock& activity) {
+                              service::ProbeBakeService& service,
+                              service::ActivityClock& activity, service::Logger& logger) {
   const auto idle_limit = std::chrono::duration_cast<service::Clock::duration>(
       std::chrono::duration<double>(config.idle_exit_seconds));
   for (;;) {
@@ -205,6 +209,10 @@ std::string ServeUntilStopped(const ServeConfig& config, service::Scheduler& sch
       return sig == SIGTERM ? "SIGTERM" : "SIGINT";
     }
     scheduler.Tick();
+    if (const int ended = service.ExpireIdleUploads(); ended > 0) {
+      logger.Info("idle uploads ended", {{"streams", ended},
+                                         {"idle_seconds", config.upload_idle_seconds}});
+    }
     if (config.idle_exit_seconds > 0 && scheduler.queued() == 0 && scheduler.running() == 0 &&
         service::Clock::now() - activity.last() > idle_limit) {
       return "idle";
@@ -307,7 +315,7 @@ int Serve(ServeConfig config, const std::string& version) {
                           {{"pid", ::getpid()}, {"listen", bound}, {"metrics_port", metrics_port}});
     }
 
-    const std::string reason = ServeUntilStopped(config, scheduler, activity);
+    const std::string reason = ServeUntilStopped(config, scheduler, service, activity, logger);
     ShutDown(config, *server, scheduler, logger, reason);
     std::error_code ec;
     for (const std::string& a : config.listen)

@@ -36,6 +36,12 @@ void VisitFields(Visitor&& v) {
   v("job_retention_seconds", &ServeConfig::job_retention_seconds,
     "How long finished jobs are kept");
   v("max_blob_bytes", &ServeConfig::max_blob_bytes, "Largest upload in bytes");
+  v("max_upload_buffer_bytes", &ServeConfig::max_upload_buffer_bytes,
+    "Bytes all unfinished uploads may hold together");
+  v("max_uploads_per_client", &ServeConfig::max_uploads_per_client,
+    "Upload streams one client may have open");
+  v("upload_idle_seconds", &ServeConfig::upload_idle_seconds,
+    "Longest wait for an upload's next chunk (0 = no limit)");
   v("max_pixels", &ServeConfig::max_pixels, "Largest probe in pixels");
   v("shutdown_grace_seconds", &ServeConfig::shutdown_grace_seconds,
     "Seconds running jobs get on SIGTERM before they are cancelled");
@@ -150,11 +156,14 @@ void CheckConfig(const ServeConfig& c) {
   if (c.max_queued_jobs > 100000) Bad(s, "max_queued_jobs", "more than 100000");
   if (c.memory_store_bytes < 1) Bad(s, "memory_store_bytes", "must be at least 1");
   if (c.max_blob_bytes < 1) Bad(s, "max_blob_bytes", "must be at least 1");
+  if (c.max_upload_buffer_bytes < 1) Bad(s, "max_upload_buffer_bytes", "must be at least 1");
+  if (c.max_uploads_per_client < 1) Bad(s, "max_uploads_per_client", "must be at least 1");
   if (c.max_pixels < 1) Bad(s, "max_pixels", "must be at least 1");
   if (c.max_job_bytes < 0) Bad(s, "max_job_bytes", "must not be negative");
   for (const auto& [key, v] : {std::pair{"max_job_seconds", c.max_job_seconds},
                                {"job_retention_seconds", c.job_retention_seconds},
                                {"max_job_work_seconds", c.max_job_work_seconds},
+                               {"upload_idle_seconds", c.upload_idle_seconds},
                                {"shutdown_grace_seconds", c.shutdown_grace_seconds},
                                {"idle_exit_seconds", c.idle_exit_seconds}}) {
     if (!(v >= 0 && v <= 1e7)) Bad(s, key, std::to_string(v) + " is outside [0, 1e7] seconds");

@@ -51,6 +51,11 @@ struct ServeConfig {
   double job_retention_seconds = 600;
   // Largest blob an upload may be, in bytes (also the largest probe file).
   std::int64_t max_blob_bytes = std::int64_t{1} << 30;
+  // Unfinished uploads (service/uploads.h): the bytes they may hold together, the streams one
+  // client may have open, and the longest wait for a stream's next chunk (0 = no limit).
+  std::int64_t max_upload_buffer_bytes = std::int64_t{1} << 30;
+  std::uint32_t max_uploads_per_client = 8;
+  double upload_idle_seconds = 30;
   // Largest probe in pixels.
   std::int64_t max_pixels = std::int64_t{1} << 28;
   // On SIGTERM / SIGINT: seconds running jobs may still take before they are cancelled.

@@ -10,7 +10,8 @@ ExitCode ExitCodeFor(engine::ErrorCode code) {
     case ErrorCode::kMalformedInput:
     case ErrorCode::kBadTexels:
     case ErrorCode::kUnreadableInput: return kExitBadInput;
-    case ErrorCode::kLimitExceeded: return kExitExhausted;
+    case ErrorCode::kLimitExceeded:
+    case ErrorCode::kStorageFull: return kExitExhausted;
     case ErrorCode::kIo: return kExitIo;
     case ErrorCode::kCancelled:
     case ErrorCode::kDeadlineExceeded: return kExitCancelled;

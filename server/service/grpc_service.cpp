@@ -13,6 +13,7 @@
 #include "engine/base/errors.h"
 #include "service/spec_convert.h"
 #include "service/status.h"
+#include "service/upload_assembler.h"
 
 namespace probebake::service {
 
@@ -29,119 +30,111 @@ class RefusedWriter final : public grpc::ServerWriteReactor<T> {
   void OnDone() override { delete this; }
 };
 
-// Receives one blob, hashing as it arrives; commits it only if size and SHA-256 match.
+// The client a call comes from, for per-client limits: the peer's address without its port
+// ("ipv4:127.0.0.1", "unix" for every caller on a unix socket).
+std::string ClientOf(const grpc::CallbackServerContext& context) {
+  const std::string peer = context.peer();
+  if (peer.rfind("unix:", 0) == 0) return "unix";
+  const std::size_t colon = peer.rfind(':');
+  return colon == std::string::npos || colon < 5 ? peer : peer.substr(0, colon);
+}
+
+// Receives one blob through an UploadAssembler (upload_assembler.h) and stores it once it is
+// complete and verified. The buffer grows within the daemon's budget for unfinished uploads
+// (uploads.h); a stream idle for longer than the limit is ended.
 class UploadReactor final : public grpc::ServerReadReactor<v1::UploadBlobRequest> {
  public:
-  UploadReactor(v1::UploadBlobResponse* response, cache::BlobStore& store, ServiceMetrics& metrics,
-                ActivityClock& activity, std::int64_t max_blob_bytes)
-      : response_(response),
+  UploadReactor(grpc::CallbackServerContext* context, v1::UploadBlobResponse* response,
+                cache::BlobStore& store, ServiceMetrics& metrics, ActivityClock& activity,
+                std::int64_t max_blob_bytes, UploadLimits& limits, std::uint64_t id,
+                const std::string& client)
+      : context_(context),
+        response_(response),
         store_(store),
         metrics_(metrics),
         activity_(activity),
-        max_blob_bytes_(max_blob_bytes) {
+        limits_(limits),
+        id_(id),
+        assembler_(
+            max_blob_bytes, [this](std::int64_t bytes) { return limits_.Reserve(id_, bytes); },
+            [this](const cache::BlobDigest& d) { return store_.Get(d) != nullptr; }) {
+    if (!limits_.Open(id_, client, [this] { Expire(); })) {
+      Finish(Status(StatusCode::RESOURCE_EXHAUSTED,
+                    "UploadBlob: this client has " +
+                        std::to_string(limits_.options().max_per_client) +
+                        " uploads open already (max_uploads_per_client); finish one first"));
+      return;
+    }
+    open_ = true;
     StartRead(&request_);
   }
 
   void OnReadDone(bool ok) override {
     activity_.Touch();
     if (!ok) {
-      Finish(Commit());
+      if (expired_.load()) {
+        Finish(Status(StatusCode::DEADLINE_EXCEEDED,
+                      "UploadBlob: no chunk arrived for " +
+                          std::to_string(static_cast<int>(limits_.options().idle_seconds)) +
+                          " s (upload_idle_seconds); nothing was stored"));
+      } else {
+        Finish(Commit());
+      }
       return;
     }
-    const Status s = Accept();
-    if (!s.ok() || done_) {
+    limits_.Touch(id_);
+    const Status s = assembler_.Accept(request_);
+    if (!s.ok()) {
       Finish(s);
+      return;
+    }
+    metrics_.BytesReceived(static_cast<std::int64_t>(request_.data().size()));
+    if (assembler_.already_present()) {
+      *response_->mutable_digest() = request_.digest();
+      response_->set_already_present(true);
+      Finish(Status::OK);
       return;
     }
     StartRead(&request_);
   }
 
-  void OnDone() override { delete this; }
+  void OnDone() override {
+    if (open_) limits_.Close(id_);
+    delete this;
+  }
 
  private:
-  Status Accept() {
-    if (!started_) {
-      if (!request_.has_digest()) {
-        return Status(StatusCode::INVALID_ARGUMENT,
-                      "UploadBlob: the first message must carry the digest");
-      }
-      if (Status s = CheckDigest(request_.digest(), "digest", max_blob_bytes_); !s.ok()) return s;
-      digest_ = FromProto(request_.digest());
-      started_ = true;
-      if (store_.Get(digest_)) {
-        *response_->mutable_digest() = request_.digest();
-        response_->set_already_present(true);
-        done_ = true;
-        return Status::OK;
-      }
-      // Reserve at most 64 MiB up front: the declared size is not trusted until bytes arrive.
-      bytes_.reserve(
-          static_cast<std::size_t>(std::min<std::int64_t>(digest_.size_bytes, 64 << 20)));
-    } else if (request_.has_digest() && FromProto(request_.digest()) != digest_) {
-      return Status(StatusCode::INVALID_ARGUMENT,
-                    "UploadBlob: chunk at offset " + std::to_string(request_.offset()) +
-                        " names another digest than the first message");
-    }
-    const std::string& data = request_.data();
-    if (static_cast<std::int64_t>(data.size()) > kMaxChunkBytes) {
-      return Status(StatusCode::INVALID_ARGUMENT,
-                    "UploadBlob: chunk at offset " + std::to_string(request_.offset()) + " has " +
-                        std::to_string(data.size()) + " bytes, more than the " +
-                        std::to_string(kMaxChunkBytes) + " allowed");
-    }
-    if (request_.offset() != static_cast<std::int64_t>(bytes_.size())) {
-      return Status(StatusCode::INVALID_ARGUMENT,
-                    "UploadBlob: chunk at offset " + std::to_string(request_.offset()) +
-                        ", expected offset " + std::to_string(bytes_.size()));
-    }
-    if (static_cast<std::int64_t>(bytes_.size() + data.size()) > digest_.size_bytes) {
-      return Status(StatusCode::INVALID_ARGUMENT,
-                    "UploadBlob: " + digest_.ToString() + ": more bytes than digest.size_bytes (" +
-                        std::to_string(bytes_.size() + data.size()) + ")");
-    }
-    hash_.Update(data);
-    bytes_ += data;
-    metrics_.BytesReceived(static_cast<std::int64_t>(data.size()));
-    return Status::OK;
+  // Called by UploadLimits::ExpireIdle while this stream is registered (so alive).
+  void Expire() {
+    expired_ = true;
+    context_->TryCancel();
   }
 
   Status Commit() {
-    if (!started_) {
-      return Status(StatusCode::INVALID_ARGUMENT, "UploadBlob: empty stream (no digest was sent)");
-    }
-    if (static_cast<std::int64_t>(bytes_.size()) != digest_.size_bytes) {
-      return Status(StatusCode::INVALID_ARGUMENT,
-                    "UploadBlob: " + digest_.ToString() + ": received " +
-                        std::to_string(bytes_.size()) + " bytes, digest.size_bytes is " +
-                        std::to_string(digest_.size_bytes) + "; nothing was stored");
-    }
-    const std::string actual = hash_.FinishHex();
-    if (actual != digest_.hash) {
-      return Status(StatusCode::INVALID_ARGUMENT,
-                    "UploadBlob: " + digest_.ToString() +
-                        ": the bytes received hash to sha256:" + actual + "; nothing was stored");
-    }
+    cache::BlobDigest digest;
+    std::string bytes;
+    if (Status s = assembler_.Finish(&digest, &bytes); !s.ok()) return s;
     try {
-      store_.Put(digest_, std::make_shared<const std::string>(std::move(bytes_)));
+      store_.Put(digest, std::make_shared<const std::string>(std::move(bytes)));
     } catch (const engine::EngineError& e) {
       return ToGrpcStatus(e);
     }
-    response_->mutable_digest()->set_hash(digest_.hash);
-    response_->mutable_digest()->set_size_bytes(digest_.size_bytes);
+    response_->mutable_digest()->set_hash(digest.hash);
+    response_->mutable_digest()->set_size_bytes(digest.size_bytes);
     return Status::OK;
   }
 
+  grpc::CallbackServerContext* const context_;
   v1::UploadBlobResponse* response_;
   cache::BlobStore& store_;
   ServiceMetrics& metrics_;
   ActivityClock& activity_;
-  const std::int64_t max_blob_bytes_;
+  UploadLimits& limits_;
+  const std::uint64_t id_;
+  bool open_ = false;
+  std::atomic<bool> expired_{false};
+  UploadAssembler assembler_;
   v1::UploadBlobRequest request_;
-  bool started_ = false;
-  bool done_ = false;
-  cache::BlobDigest digest_;
-  std::string bytes_;
-  engine::Sha256 hash_;
 };
 
 // Sends one blob in chunks of at most kMaxChunkBytes, one write in flight.
@@ -278,29 +271,6 @@ std::optional<Clock::time_point> SteadyDeadline(const grpc::CallbackServerContex
 
 }  // namespace
 
-cache::BlobDigest FromProto(const v1::Digest& digest) {
-  return cache::BlobDigest{digest.hash(), digest.size_bytes()};
-}
-
-grpc::Status CheckDigest(const v1::Digest& digest, const std::string& field,
-                         std::int64_t max_blob_bytes) {
-  if (!cache::IsValidHash(digest.hash())) {
-    return Status(StatusCode::INVALID_ARGUMENT,
-                  field + ".hash: \"" + digest.hash().substr(0, 80) +
-                      "\" is not a SHA-256 in lowercase hex (64 characters)");
-  }
-  if (digest.size_bytes() < 0) {
-    return Status(StatusCode::INVALID_ARGUMENT,
-                  field + ".size_bytes: " + std::to_string(digest.size_bytes()) + " is negative");
-  }
-  if (digest.size_bytes() > max_blob_bytes) {
-    return Status(StatusCode::RESOURCE_EXHAUSTED,
-                  field + ".size_bytes: " + std::to_string(digest.size_bytes()) +
-                      " is over the server's max_blob_bytes " + std::to_string(max_blob_bytes));
-  }
-  return Status::OK;
-}
-
 ProbeBakeService::ProbeBakeService(ServiceInfo info, cache::BlobStore& store, Scheduler& scheduler,
                                    ServiceMetrics& metrics, Logger& logger, ActivityClock& activity)
     : info_(std::move(info)),
@@ -308,7 +278,8 @@ ProbeBakeService::ProbeBakeService(ServiceInfo info, cache::BlobStore& store, Sc
       scheduler_(scheduler),
       metrics_(metrics),
       logger_(logger),
-      activity_(activity) {}
+      activity_(activity),
+      uploads_(info_.uploads) {}
 
 grpc::ServerUnaryReactor* ProbeBakeService::FindMissingBlobs(
     grpc::CallbackServerContext* context, const v1::FindMissingBlobsRequest* request,
@@ -341,10 +312,13 @@ grpc::ServerUnaryReactor* ProbeBakeService::FindMissingBlobs(
 }
 
 grpc::ServerReadReactor<v1::UploadBlobRequest>* ProbeBakeService::UploadBlob(
-    grpc::CallbackServerContext*, v1::UploadBlobResponse* response) {
+    grpc::CallbackServerContext* context, v1::UploadBlobResponse* response) {
   activity_.Touch();
-  return new UploadReactor(response, store_, metrics_, activity_, info_.max_blob_bytes);
+  return new UploadReactor(context, response, store_, metrics_, activity_, info_.max_blob_bytes,
+                           uploads_, next_upload_.fetch_add(1), ClientOf(*context));
 }
+
+int ProbeBakeService::ExpireIdleUploads() { return uploads_.ExpireIdle(); }
 
 grpc::ServerWriteReactor<v1::BlobChunk>* ProbeBakeService::GetBlob(
     grpc::CallbackServerContext*, const v1::GetBlobRequest* request) {

@@ -3,6 +3,7 @@
 // keep one write in flight and are woken by the job they watch.
 #pragma once
 
+#include <atomic>
 #include <cstdint>
 #include <string>
 #include <vector>
@@ -15,6 +16,8 @@
 #include "service/activity.h"
 #include "service/logger.h"
 #include "service/metrics.h"
+#include "service/upload_assembler.h"
+#include "service/uploads.h"
 #include "service/scheduler.h"
 
 namespace probebake::service {
@@ -33,6 +36,7 @@ struct ServiceInfo {
   std::vector<std::string> profiles;
   std::int64_t max_blob_bytes = std::int64_t{1} << 30;
   engine::LoadLimits limits;  // applied to every probe
+  UploadLimitOptions uploads;  // unfinished uploads (uploads.h)
   engine::CostLimits cost_limits;  // admission of every job (engine/pipeline/cost.h)
   bool opencl = false;             // the bake slots have an OpenCL device
 };
@@ -63,6 +67,10 @@ class ProbeBakeService final : public v1::ProbeBake::CallbackService {
                                        const v1::ServerInfoRequest* request,
                                        v1::ServerInfoResponse* response) override;
 
+  // Ends the upload streams idle for longer than the limit; called periodically. Returns how many.
+  int ExpireIdleUploads();
+  const UploadLimits& uploads() const { return uploads_; }
+
  private:
   grpc::Status PrepareJob(const v1::BakeRequest& request, JobInput* input);
 
@@ -72,11 +80,9 @@ class ProbeBakeService final : public v1::ProbeBake::CallbackService {
   ServiceMetrics& metrics_;
   Logger& logger_;
   ActivityClock& activity_;
+  UploadLimits uploads_;
+  std::atomic<std::uint64_t> next_upload_{1};
 };
 
-// Checks a digest from a request; `field` names it in the message (INVALID_ARGUMENT).
-grpc::Status CheckDigest(const v1::Digest& digest, const std::string& field,
-                         std::int64_t max_blob_bytes);
-cache::BlobDigest FromProto(const v1::Digest& digest);
 
 }  // namespace probebake::service

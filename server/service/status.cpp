@@ -12,6 +12,7 @@ grpc::StatusCode StatusCodeFor(engine::ErrorCode code) {
     case ErrorCode::kUnreadableInput:
       return grpc::StatusCode::INVALID_ARGUMENT;
     case ErrorCode::kLimitExceeded:
+    case ErrorCode::kStorageFull:
       return grpc::StatusCode::RESOURCE_EXHAUSTED;
     case ErrorCode::kCancelled:
       return grpc::StatusCode::CANCELLED;

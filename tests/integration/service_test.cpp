@@ -233,16 +233,18 @@ TEST_F(ServiceTest, SpecErrorNamesTheField) {
   EXPECT_EQ(missing.status.error_code(), grpc::StatusCode::FAILED_PRECONDITION);
   EXPECT_NE(missing.status.error_message().find("upload it first"), std::string::npos);
 
-  // A blob that is not an image: the job starts and fails naming the probe.
+  // A blob that is not an image: refused on submission (admission reads the probe's header),
+  // naming the probe.
   const std::string junk = "this is not an EXR file at all";
   ASSERT_TRUE(Upload(*stub, junk).ok());
   const StreamOutcome undecodable = BakeStream(*stub, MakeRequest(junk, kSmallSpec));
   EXPECT_EQ(undecodable.status.error_code(), grpc::StatusCode::INVALID_ARGUMENT);
-  ASSERT_NE(undecodable.Last(), nullptr);
-  ASSERT_TRUE(undecodable.Last()->has_failed());
-  EXPECT_EQ(undecodable.Last()->failed().code_name(), "INVALID_ARGUMENT");
-  EXPECT_EQ(undecodable.Last()->failed().engine_error(), "unsupported_format");
-  EXPECT_NE(undecodable.Last()->failed().message().find("test-probe.exr"), std::string::npos);
+  EXPECT_TRUE(undecodable.events.empty());
+  EXPECT_NE(undecodable.status.error_message().find("test-probe.exr"), std::string::npos)
+      << undecodable.status.error_message();
+  EXPECT_NE(undecodable.status.error_message().find("not an OpenEXR or Radiance HDR file"),
+            std::string::npos)
+      << undecodable.status.error_message();
   EXPECT_EQ(d.Stop(), 0);
 }
 

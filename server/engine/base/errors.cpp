@@ -26,6 +26,8 @@ std::string_view ErrorCodeName(ErrorCode code) {
       return "internal";
     case ErrorCode::kUnreadableInput:
       return "unreadable_input";
+    case ErrorCode::kStorageFull:
+      return "storage_full";
   }
   return "unknown";
 }

@@ -20,6 +20,7 @@ enum class ErrorCode : int {
   kDevice = 9,             // the OpenCL device failed (build, enqueue, out of resources)
   kInternal = 10,          // a broken invariant: a bug
   kUnreadableInput = 11,   // an input file or folder (probe, face, spec, batch) cannot be read
+  kStorageFull = 12,       // the cache's file system is full (or over its quota): retryable
 };
 
 std::string_view ErrorCodeName(ErrorCode code);

@@ -25,26 +25,28 @@ const GaussLegendreRule& Rule16() {
 }
 
 // Unnormalised radial kernel at polar angle theta from r (file comment of plan.h).
-double KernelAt(const PlanLobe& lobe, double theta) {
-  if (theta >= kPi / 2) return 0.0;
-  const double c = std::cos(theta);
+// K(theta) from c = cos(theta) and s = sin(theta / 2), for theta < pi / 2 (the integrands below
+// evaluate two lobes at the same angle and share the trigonometry).
+double KernelAt(const PlanLobe& lobe, double c, double s) {
   switch (lobe.kind) {
     case PlanLobe::Kind::kCosine:
       return c;
-    case PlanLobe::Kind::kPhong: {
+    case PlanLobe::Kind::kPhong:
       // c^p = exp(p log1p(-(1 - c))), 1 - c = 2 sin^2(theta / 2) without cancellation.
-      const double s = std::sin(0.5 * theta);
       return std::exp(lobe.exponent * std::log1p(-2.0 * s * s));
-    }
     case PlanLobe::Kind::kGgx: {
       // (r.h)^2 (alpha^2 - 1) + 1 = (1 - c)/2 + alpha^2 (1 + c)/2; D ∝ 1 / that^2.
-      const double s = std::sin(0.5 * theta);
       const double a2 = lobe.alpha * lobe.alpha;
       const double den = s * s + a2 * (1.0 - s * s);
       return c / (den * den);
     }
   }
   return 0.0;
+}
+
+double KernelAt(const PlanLobe& lobe, double theta) {
+  if (theta >= kPi / 2) return 0.0;
+  return KernelAt(lobe, std::cos(theta), std::sin(0.5 * theta));
 }
 
 // Angular scale of the lobe (radians), used only to lay out the quadrature panels.
@@ -75,7 +77,9 @@ double IntegrateGeometric(double w, double upper, F&& f) {
 double RawInner(const PlanLobe& a, const PlanLobe& b) {
   const double w = 0.25 * std::min(LobeWidth(a), LobeWidth(b));
   return 2.0 * kPi * IntegrateGeometric(w, kPi / 2, [&](double t) {
-           return KernelAt(a, t) * KernelAt(b, t) * std::sin(t);
+           if (t >= kPi / 2) return 0.0;
+           const double c = std::cos(t), s = std::sin(0.5 * t);
+           return KernelAt(a, c, s) * KernelAt(b, c, s) * std::sin(t);
          });
 }
 
@@ -471,13 +475,19 @@ double LobeInner(const PlanLobe& a, const PlanLobe& b) {
 }
 
 double LobeDistance(const PlanLobe& a, const PlanLobe& b) {
-  const double aa = LobeInner(a, a), bb = LobeInner(b, b), ab = LobeInner(a, b);
+  // LobeInner of each pair, with each lobe's norm integrated once.
+  const double na = RawNorm(a), nb = RawNorm(b);
+  const double aa = RawInner(a, a) / (na * na), bb = RawInner(b, b) / (nb * nb);
+  const double ab = RawInner(a, b) / (na * nb);
   return std::sqrt(std::max(0.0, aa - 2.0 * ab + bb) / aa);
 }
 
 double BlendDistance(const PlanLobe& x, const PlanLobe& a, const PlanLobe& b, double t) {
-  const double xx = LobeInner(x, x), xa = LobeInner(x, a), xb = LobeInner(x, b);
-  const double aa = LobeInner(a, a), bb = LobeInner(b, b), ab = LobeInner(a, b);
+  const double nx = RawNorm(x), na = RawNorm(a), nb = RawNorm(b);
+  const double xx = RawInner(x, x) / (nx * nx), xa = RawInner(x, a) / (nx * na),
+               xb = RawInner(x, b) / (nx * nb);
+  const double aa = RawInner(a, a) / (na * na), bb = RawInner(b, b) / (nb * nb),
+               ab = RawInner(a, b) / (na * nb);
   const double u = 1.0 - t;
   const double d2 = xx - 2.0 * (u * xa + t * xb) + u * u * aa + 2.0 * u * t * ab + t * t * bb;
   return std::sqrt(std::max(0.0, d2) / xx);
