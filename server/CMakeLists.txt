@@ -32,6 +32,7 @@ target_link_libraries(probebake_commands PUBLIC probebake_spec probebake_cache p
 # probebake_service: the gRPC adapters, the scheduler, metrics, logs, config, daemon helpers.
 add_library(probebake_service STATIC
   service/activity.h
+  service/auth.cpp
   service/grpc_service.cpp
   service/job.cpp
   service/job_runner.cpp

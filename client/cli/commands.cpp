@@ -259,9 +259,9 @@ BakeOutcome BakeWithSpec(const CommonOptions& common, const BakeOptions& options
   for (const LocalBlob& b : blobs) pointers.push_back(&b);
   std::shared_ptr<grpc::Channel> channel;
   try {
-    channel = Connect(ResolveServer(common.server), !common.quiet && !common.json);
+    channel = Connect(ResolveServer(common.server, common.credentials), !common.quiet && !common.json);
   } catch (const ConnectError& e) {
-    return Failed(grpc::Status(grpc::StatusCode::UNAVAILABLE, e.what()));
+    return Failed(grpc::Status(ConnectErrorCode(e), e.what()));
   }
   auto stub = v1::ProbeBake::NewStub(channel);
   EventPrinter printer(EventPrinter::ChooseMode(common.json, common.quiet));
@@ -300,10 +300,12 @@ int RunFetch(const CommonOptions& common, const std::string& job_id, const std::
   }
   std::shared_ptr<grpc::Channel> channel;
   try {
-    channel = Connect(ResolveServer(common.server), false);
+    channel = Connect(ResolveServer(common.server, common.credentials), false);
   } catch (const ConnectError& e) {
-    std::fprintf(stderr, "probebake: error [UNAVAILABLE]: %s\n", e.what());
-    return contract::kExitUnavailable;
+    const grpc::StatusCode code = ConnectErrorCode(e);
+    std::fprintf(stderr, "probebake: error [%s]: %s\n",
+                 std::string(contract::StatusCodeName(code)).c_str(), e.what());
+    return contract::ExitCodeForStatus(code);
   }
   auto stub = v1::ProbeBake::NewStub(channel);
   EventPrinter printer(EventPrinter::ChooseMode(common.json, common.quiet));
@@ -328,10 +330,12 @@ template <typename Call>
 int Unary(const CommonOptions& common, Call&& call) {
   std::shared_ptr<grpc::Channel> channel;
   try {
-    channel = Connect(ResolveServer(common.server), false);
+    channel = Connect(ResolveServer(common.server, common.credentials), false);
   } catch (const ConnectError& e) {
-    std::fprintf(stderr, "probebake: error [UNAVAILABLE]: %s\n", e.what());
-    return contract::kExitUnavailable;
+    const grpc::StatusCode code = ConnectErrorCode(e);
+    std::fprintf(stderr, "probebake: error [%s]: %s\n",
+                 std::string(contract::StatusCodeName(code)).c_str(), e.what());
+    return contract::ExitCodeForStatus(code);
   }
   auto stub = v1::ProbeBake::NewStub(channel);
   grpc::ClientContext context;

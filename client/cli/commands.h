@@ -4,6 +4,7 @@
 
 #include <string>
 
+#include "cli/connection.h"
 #include "cli/interrupt.h"
 #include "probebake/v1/spec.pb.h"
 
@@ -13,6 +14,7 @@ struct CommonOptions {
   std::string server;  // --server; "" = $PROBEBAKE_SERVER, then the local daemon
   bool json = false;   // JSON lines on stdout
   bool quiet = false;  // no progress
+  ClientCredentials credentials;  // --token, --ca, --cert, --key, --tls (cli/connection.h)
 };
 
 struct BakeOptions {

@@ -15,6 +15,12 @@
 #include <thread>
 #include <vector>
 
+#include <grpcpp/support/client_interceptor.h>
+
+#include <fstream>
+#include <iterator>
+#include <nlohmann/json.hpp>
+
 #include "contract/exit_codes.h"
 #include "contract/user_paths.h"
 #include "probebake/v1/service.grpc.pb.h"
@@ -23,31 +29,124 @@ namespace probebake::cli {
 
 namespace fs = std::filesystem;
 
-ServerTarget ResolveServer(const std::string& flag) {
-  std::string address = flag;
-  if (address.empty()) {
-    if (const char* env = std::getenv("PROBEBAKE_SERVER"); env && *env) address = env;
+namespace {
+
+// The client config file's keys, or an empty object when there is no file.
+nlohmann::json ClientConfig() {
+  std::string path;
+  if (const char* env = std::getenv("PROBEBAKE_CONFIG"); env && *env) {
+    path = env;
+  } else if (const char* xdg = std::getenv("XDG_CONFIG_HOME"); xdg && *xdg) {
+    path = std::string(xdg) + "/probebake/client.json";
+  } else if (const char* home = std::getenv("HOME"); home && *home) {
+    path = std::string(home) + "/.config/probebake/client.json";
   }
+  if (path.empty() || !fs::exists(path)) {
+    if (std::getenv("PROBEBAKE_CONFIG") && !path.empty())
+      throw ConnectError(path + ": the client config file ($PROBEBAKE_CONFIG) does not exist");
+    return nlohmann::json::object();
+  }
+  std::ifstream in(path);
+  nlohmann::json json = nlohmann::json::parse(in, nullptr, /*allow_exceptions=*/false);
+  if (!json.is_object()) throw ConnectError(path + ": the client config is not a JSON object");
+  for (const auto& [key, value] : json.items()) {
+    if (key != "server" && key != "token" && key != "ca" && key != "cert" && key != "key")
+      throw ConnectError(path + ": " + key + ": unknown key (server, token, ca, cert, key)");
+    if (!value.is_string()) throw ConnectError(path + ": " + key + ": expected a string");
+  }
+  return json;
+}
+
+// `value` if set, else $env, else the config's `key`.
+void Fill(std::string& value, const char* env, const nlohmann::json& config, const char* key) {
+  if (!value.empty()) return;
+  if (const char* e = std::getenv(env); e && *e) {
+    value = e;
+  } else if (config.contains(key)) {
+    value = config[key].get<std::string>();
+  }
+}
+
+}  // namespace
+
+ServerTarget ResolveServer(const std::string& flag, ClientCredentials flags) {
+  const nlohmann::json config = ClientConfig();
+  ClientCredentials credentials = std::move(flags);
+  Fill(credentials.token, "PROBEBAKE_TOKEN", config, "token");
+  Fill(credentials.ca_file, "PROBEBAKE_CA", config, "ca");
+  Fill(credentials.cert_file, "PROBEBAKE_CERT", config, "cert");
+  Fill(credentials.key_file, "PROBEBAKE_KEY", config, "key");
+  credentials.tls = credentials.tls || !credentials.ca_file.empty();
+  std::string address = flag;
+  Fill(address, "PROBEBAKE_SERVER", config, "server");
   if (address.empty()) {
     try {
-      return {"unix:" + contract::LocalSocketPath(), true};
+      return {"unix:" + contract::LocalSocketPath(), true, credentials};
     } catch (const contract::LocalSocketError& e) {
       throw ConnectError(e.what());
     }
   }
   if (address.front() == '/') address = "unix:" + address;
-  return {address, false};
+  return {address, false, credentials};
 }
 
 namespace {
 
-std::shared_ptr<grpc::Channel> MakeChannel(const std::string& address) {
+// Adds "authorization: Bearer <token>" to every call (on plaintext channels too, where gRPC's
+// call credentials are not sent: a unix socket or a loopback daemon).
+class TokenInterceptor final : public grpc::experimental::Interceptor {
+ public:
+  explicit TokenInterceptor(const std::string& token) : value_("Bearer " + token) {}
+  void Intercept(grpc::experimental::InterceptorBatchMethods* methods) override {
+    if (methods->QueryInterceptionHookPoint(
+            grpc::experimental::InterceptionHookPoints::PRE_SEND_INITIAL_METADATA)) {
+      methods->GetSendInitialMetadata()->insert({"authorization", value_});
+    }
+    methods->Proceed();
+  }
+
+ private:
+  const std::string value_;
+};
+
+class TokenInterceptorFactory final
+    : public grpc::experimental::ClientInterceptorFactoryInterface {
+ public:
+  explicit TokenInterceptorFactory(std::string token) : token_(std::move(token)) {}
+  grpc::experimental::Interceptor* CreateClientInterceptor(
+      grpc::experimental::ClientRpcInfo*) override {
+    return new TokenInterceptor(token_);
+  }
+
+ private:
+  const std::string token_;
+};
+
+std::string ReadPem(const std::string& path, const char* what) {
+  std::ifstream in(path);
+  if (!in) throw ConnectError(path + ": cannot read the " + std::string(what));
+  return std::string((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+}
+
+std::shared_ptr<grpc::Channel> MakeChannel(const ServerTarget& target) {
   grpc::ChannelArguments args;
   // Reconnect quickly: the server is local or on the build farm's network.
   args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 100);
   args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 100);
   args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 1000);
-  return grpc::CreateCustomChannel(address, grpc::InsecureChannelCredentials(), args);
+  const ClientCredentials& c = target.credentials;
+  std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
+  if (c.tls && target.address.rfind("unix:", 0) != 0) {
+    grpc::SslCredentialsOptions ssl;
+    if (!c.ca_file.empty()) ssl.pem_root_certs = ReadPem(c.ca_file, "CA file (--ca)");
+    if (!c.cert_file.empty()) ssl.pem_cert_chain = ReadPem(c.cert_file, "certificate (--cert)");
+    if (!c.key_file.empty()) ssl.pem_private_key = ReadPem(c.key_file, "key (--key)");
+    credentials = grpc::SslCredentials(ssl);
+  }
+  std::vector<std::unique_ptr<grpc::experimental::ClientInterceptorFactoryInterface>> interceptors;
+  if (!c.token.empty()) interceptors.push_back(std::make_unique<TokenInterceptorFactory>(c.token));
+  return grpc::experimental::CreateCustomChannelWithInterceptors(target.address, credentials, args,
+                                                                 std::move(interceptors));
 }
 
 // One ServerInfo call that fails fast if nothing listens.
@@ -153,9 +252,14 @@ int ExecDaemon(const std::vector<std::string>& args) {
 }
 
 std::shared_ptr<grpc::Channel> Connect(const ServerTarget& target, bool verbose) {
-  auto channel = MakeChannel(target.address);
+  auto channel = MakeChannel(target);
   const grpc::Status first = Ping(channel, std::chrono::milliseconds(target.local ? 2000 : 10000));
   if (first.ok()) return channel;
+  if (first.error_code() == grpc::StatusCode::UNAUTHENTICATED ||
+      first.error_code() == grpc::StatusCode::PERMISSION_DENIED) {
+    throw AuthError("the server at " + target.address + " refused the call: " +
+                    first.error_message());
+  }
   if (!target.local || first.error_code() != grpc::StatusCode::UNAVAILABLE) {
     throw ConnectError("cannot reach the server at " + target.address + ": " +
                        first.error_message());
@@ -172,7 +276,7 @@ std::shared_ptr<grpc::Channel> Connect(const ServerTarget& target, bool verbose)
   while (std::chrono::steady_clock::now() < until) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
     // A fresh channel each time, so no reconnect backoff delays the first answer.
-    channel = MakeChannel(target.address);
+    channel = MakeChannel(target);
     if (Ping(channel, std::chrono::milliseconds(1000)).ok()) return channel;
     // A daemon that lost the race for the socket exits at once; the winner answers soon.
     if (!exited && ::waitpid(pid, &status, WNOHANG) == pid) exited = true;

@@ -22,13 +22,43 @@ class ConnectError : public std::runtime_error {
   using std::runtime_error::runtime_error;
 };
 
+// How the CLI proves who it is to a server (README, "Authentication and TLS"). Each field comes
+// from its flag (--token, --ca, --cert, --key, --tls), else the environment ($PROBEBAKE_TOKEN,
+// $PROBEBAKE_CA, $PROBEBAKE_CERT, $PROBEBAKE_KEY), else the client config file ($PROBEBAKE_CONFIG,
+// else $XDG_CONFIG_HOME/probebake/client.json, else ~/.config/probebake/client.json: a JSON
+// object with "server", "token", "ca", "cert", "key"). TLS is used with a CA file (or --tls: the
+// system's roots); cert and key are the client certificate of mutual TLS. The token goes with
+// every call as "authorization: Bearer <token>".
+struct ClientCredentials {
+  std::string token;
+  std::string ca_file;
+  std::string cert_file;
+  std::string key_file;
+  bool tls = false;
+};
+
+// The server refused the caller's credentials (exit code contract::kExitUnauthenticated).
+class AuthError : public ConnectError {
+ public:
+  using ConnectError::ConnectError;
+};
+
+// The status a connection failure stands for: UNAUTHENTICATED for an AuthError, else UNAVAILABLE.
+inline grpc::StatusCode ConnectErrorCode(const ConnectError& e) {
+  return dynamic_cast<const AuthError*>(&e) ? grpc::StatusCode::UNAUTHENTICATED
+                                            : grpc::StatusCode::UNAVAILABLE;
+}
+
 struct ServerTarget {
   std::string address;  // a gRPC target: "host:port" or "unix:/path"
   bool local = false;   // the per-user socket: auto-start allowed
+  ClientCredentials credentials;
 };
 
 // `flag` is the --server value ("" if not given). A path starting with '/' means a unix socket.
-ServerTarget ResolveServer(const std::string& flag);
+// `flags`: what the command line gave; the rest is filled from the environment and the config
+// file. Throws ConnectError for an unreadable config file.
+ServerTarget ResolveServer(const std::string& flag, ClientCredentials flags = {});
 
 // The probebaked binary: $PROBEBAKED, else next to this program, else on PATH. Throws ConnectError.
 std::string FindDaemonBinary();

@@ -24,6 +24,15 @@ int main(int argc, char** argv) {
   CommonOptions common;
   const auto add_common = [&common](CLI::App* cmd, bool json = true) {
     cmd->add_option("--server", common.server, "HOST:PORT or unix:PATH of probebaked");
+    cmd->add_option("--token", common.credentials.token,
+                    "Bearer token for the server (default $PROBEBAKE_TOKEN, the client config)");
+    cmd->add_option("--ca", common.credentials.ca_file,
+                    "CA bundle (PEM) to verify the server with: use TLS ($PROBEBAKE_CA)");
+    cmd->add_option("--cert", common.credentials.cert_file,
+                    "Client certificate (PEM) for mutual TLS ($PROBEBAKE_CERT)");
+    cmd->add_option("--key", common.credentials.key_file,
+                    "Key (PEM) of --cert ($PROBEBAKE_KEY)");
+    cmd->add_flag("--tls", common.credentials.tls, "Use TLS with the system's CA roots");
     if (json) cmd->add_flag("--json", common.json, "JSON lines on stdout");
   };
 

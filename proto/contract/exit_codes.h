@@ -19,6 +19,8 @@ enum ExitCode : int {
   kExitExhausted = 6,     // over a limit, or the server's queue is full (RESOURCE_EXHAUSTED)
   kExitIo = 7,            // the outputs could not be written here
   kExitPartialBatch = 8,  // a batch in which some probes failed and some succeeded
+  kExitUnauthenticated = 9,  // the server refused the credentials (UNAUTHENTICATED,
+                             // PERMISSION_DENIED)
 };
 
 // The exit code a failed call with `code` ends a command with.
@@ -38,6 +40,9 @@ inline ExitCode ExitCodeForStatus(grpc::StatusCode code) {
       return kExitCancelled;
     case grpc::StatusCode::RESOURCE_EXHAUSTED:
       return kExitExhausted;
+    case grpc::StatusCode::UNAUTHENTICATED:
+    case grpc::StatusCode::PERMISSION_DENIED:
+      return kExitUnauthenticated;
     default:
       return kExitInternal;
   }

@@ -3,6 +3,9 @@
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
+#include <grpcpp/security/server_credentials.h>
+#include <grpcpp/security/tls_certificate_provider.h>
+#include <grpcpp/security/tls_credentials_options.h>
 #include <prometheus/exposer.h>
 #include <signal.h>
 #include <unistd.h>
@@ -159,9 +162,29 @@ service::ServiceInfo InfoFor(const ServeConfig& config, const std::string& versi
                                              config.max_uploads_per_client,
                                              config.upload_idle_seconds};
   info.limits = limits;
+  info.tokens_file = config.auth_tokens_file;
   info.cost_limits = cost_limits;
   info.opencl = opencl;
   return info;
+}
+
+// The credentials of the TCP listeners: TLS with the certificate and key files (re-read when they
+// change, checked every 10 s), requiring and verifying a client certificate against
+// tls_client_ca_file when it is set (mutual TLS); plaintext without tls_cert_file. Unix sockets
+// are always plaintext: their file permissions admit only their owner.
+std::shared_ptr<grpc::ServerCredentials> TcpCredentials(const ServeConfig& config) {
+  if (config.tls_cert_file.empty()) return grpc::InsecureServerCredentials();
+  auto provider = std::make_shared<grpc::experimental::FileWatcherCertificateProvider>(
+      config.tls_key_file, config.tls_cert_file, config.tls_client_ca_file, 10);
+  grpc::experimental::TlsServerCredentialsOptions options(provider);
+  options.watch_identity_key_cert_pairs();
+  if (!config.tls_client_ca_file.empty()) {
+    options.watch_root_certs();
+    options.set_cert_request_type(GRPC_SSL_REQUEST_AND_REQUIRE_CLIENT_CERTIFICATE_AND_VERIFY);
+  } else {
+    options.set_cert_request_type(GRPC_SSL_DONT_REQUEST_CLIENT_CERTIFICATE);
+  }
+  return grpc::experimental::TlsServerCredentials(options);
 }
 
 // Starts the gRPC server on every address; fills `bound` with them ("HOST:0" with the port
@@ -172,8 +195,11 @@ std::unique_ptr<grpc::Server> StartServer(const ServeConfig& config, grpc::Servi
   grpc::reflection::InitProtoReflectionServerBuilderPlugin();
   grpc::ServerBuilder builder;
   std::vector<int> ports(config.listen.size(), 0);
+  const std::shared_ptr<grpc::ServerCredentials> tcp = TcpCredentials(config);
   for (std::size_t i = 0; i < config.listen.size(); ++i) {
-    builder.AddListeningPort(config.listen[i], grpc::InsecureServerCredentials(), &ports[i]);
+    const bool unix_socket = config.listen[i].rfind("unix:", 0) == 0;
+    builder.AddListeningPort(config.listen[i],
+                             unix_socket ? grpc::InsecureServerCredentials() : tcp, &ports[i]);
   }
   builder.RegisterService(&service);
   std::unique_ptr<grpc::Server> server = builder.BuildAndStart();
@@ -209,6 +235,9 @@ std::string ServeUntilStopped(const ServeConfig& config, service::Scheduler& sch
       return sig == SIGTERM ? "SIGTERM" : "SIGINT";
     }
     scheduler.Tick();
+    if (const std::string error = service.ReloadTokens(); !error.empty()) {
+      logger.Error("token file not reloaded: the previous tokens stay", {{"error", error}});
+    }
     if (const int ended = service.ExpireIdleUploads(); ended > 0) {
       logger.Info("idle uploads ended", {{"streams", ended},
                                          {"idle_seconds", config.upload_idle_seconds}});
@@ -275,9 +304,7 @@ int Serve(ServeConfig config, const std::string& version) {
 
     const std::unique_ptr<engine::opencl::Runtime> opencl = OpenDevice(config, logger);
     const unsigned cores = std::max(1u, std::thread::hardware_concurrency());
-    const unsigned threads = config.threads_per_bake > 0
-                                 ? config.threads_per_bake
-                                 : std::max(1u, cores / config.max_concurrent_bakes);
+    const unsigned threads = config.threads_per_bake > 0 ? config.threads_per_bake : cores;
     std::vector<std::unique_ptr<BakeSlot>> slots;
     std::vector<engine::EngineContext*> contexts;
     for (std::uint32_t i = 0; i < config.max_concurrent_bakes; ++i) {
@@ -294,7 +321,7 @@ int Serve(ServeConfig config, const std::string& version) {
                                   stores.results.get());
     service::Scheduler scheduler(
         service::SchedulerOptions{config.max_queued_jobs, config.max_job_seconds,
-                                  config.job_retention_seconds},
+                                  config.job_retention_seconds, config.max_jobs_per_client},
         contexts, runner, metrics, logger, activity);
     service::ProbeBakeService service(InfoFor(config, version, slots.front()->context.identity,
                                               opencl != nullptr, threads, limits, cost_limits),

@@ -25,7 +25,9 @@ void VisitFields(Visitor&& v) {
     "Unused (bakes stay in memory until they are stored); accepted for older configs");
   v("max_concurrent_bakes", &ServeConfig::max_concurrent_bakes, "Bakes that run at the same time");
   v("threads_per_bake", &ServeConfig::threads_per_bake,
-    "Worker threads per bake (0 = cores / bakes)");
+    "Worker threads per bake (0 = the machine's cores)");
+  v("max_jobs_per_client", &ServeConfig::max_jobs_per_client,
+    "Jobs one client may have queued or running (0 = no limit)");
   v("max_queued_jobs", &ServeConfig::max_queued_jobs,
     "Jobs that may wait besides the running ones");
   v("max_job_seconds", &ServeConfig::max_job_seconds, "Longest a job may take (0 = no limit)");
@@ -46,6 +48,13 @@ void VisitFields(Visitor&& v) {
   v("shutdown_grace_seconds", &ServeConfig::shutdown_grace_seconds,
     "Seconds running jobs get on SIGTERM before they are cancelled");
   v("idle_exit_seconds", &ServeConfig::idle_exit_seconds, "Exit after this long idle (0 = never)");
+  v("tls_cert_file", &ServeConfig::tls_cert_file,
+    "TLS certificate chain (PEM) of the TCP listeners (re-read when it changes)");
+  v("tls_key_file", &ServeConfig::tls_key_file, "TLS private key (PEM) of tls_cert_file");
+  v("tls_client_ca_file", &ServeConfig::tls_client_ca_file,
+    "CA bundle (PEM): require client certificates it signed (mutual TLS)");
+  v("auth_tokens_file", &ServeConfig::auth_tokens_file,
+    "Bearer tokens of TCP callers: \"<client> <token> [admin]\" per line");
   v("metrics_listen", &ServeConfig::metrics_listen,
     "HOST:PORT for Prometheus /metrics (default off)");
   v("log_format", &ServeConfig::log_format, "Log lines as \"text\" or \"json\"");
@@ -184,6 +193,17 @@ void CheckConfig(const ServeConfig& c) {
                                        : c.redis.rfind(':') == std::string::npos) {
       Bad(s, "redis", "\"" + c.redis + "\" is not unix:PATH or HOST:PORT");
     }
+  }
+  if (c.tls_cert_file.empty() != c.tls_key_file.empty())
+    Bad(s, c.tls_cert_file.empty() ? "tls_cert_file" : "tls_key_file",
+        "tls_cert_file and tls_key_file go together");
+  if (!c.tls_client_ca_file.empty() && c.tls_cert_file.empty())
+    Bad(s, "tls_client_ca_file", "mutual TLS needs tls_cert_file and tls_key_file");
+  for (const auto& [key, path] : {std::pair{"tls_cert_file", c.tls_cert_file},
+                                  {"tls_key_file", c.tls_key_file},
+                                  {"tls_client_ca_file", c.tls_client_ca_file},
+                                  {"auth_tokens_file", c.auth_tokens_file}}) {
+    if (!path.empty() && !std::ifstream(path)) Bad(s, key, "cannot read \"" + path + "\"");
   }
   if (c.redis_max_blob_bytes < 0) Bad(s, "redis_max_blob_bytes", "must not be negative");
   if (c.redis_queue < 1 || c.redis_queue > 100000) {

@@ -34,10 +34,15 @@ struct ServeConfig {
   // stored. Accepted (with a warning in the log) so that older config files and command lines
   // still start the daemon.
   std::string work_dir;
-  // Bakes that run at the same time (>= 1).
-  std::uint32_t max_concurrent_bakes = 1;
-  // Worker threads per bake; 0 = the machine's cores divided by max_concurrent_bakes.
+  // Bakes that run at the same time (>= 1): two by default, so a short job need not wait for a
+  // long one (fair queueing, service/scheduler.h); with max_job_bytes each, they fit 24 GiB.
+  std::uint32_t max_concurrent_bakes = 2;
+  // Worker threads per bake; 0 = the machine's cores (a bake alone runs at full speed; two
+  // share the cores).
   std::uint32_t threads_per_bake = 0;
+  // Jobs one client may have queued or running (0 = no limit); see service/auth.h for who a
+  // client is.
+  std::uint32_t max_jobs_per_client = 8;
   // Jobs that may wait besides the running ones; one more is RESOURCE_EXHAUSTED.
   std::uint32_t max_queued_jobs = 16;
   // Longest a job may take from submission, in seconds; 0 = only the client's deadline.
@@ -62,6 +67,16 @@ struct ServeConfig {
   double shutdown_grace_seconds = 10;
   // Exit after this many seconds without RPCs or jobs; 0 = never (the auto-started daemon uses it).
   double idle_exit_seconds = 0;
+  // Authentication and TLS (README, "Authentication and TLS"; service/auth.h). TCP listeners
+  // serve TLS with tls_cert_file / tls_key_file (PEM, re-read when they change), and require a
+  // client certificate signed by tls_client_ca_file when it is set (mutual TLS). With
+  // auth_tokens_file ("<client> <token> [admin]" per line, re-read when it changes) every call over
+  // TCP needs a known bearer token and sees only its own jobs and blobs. Unix sockets keep their
+  // per-user permissions and need neither.
+  std::string tls_cert_file;
+  std::string tls_key_file;
+  std::string tls_client_ca_file;
+  std::string auth_tokens_file;
   // "HOST:PORT" for Prometheus metrics at /metrics over HTTP; empty = off; port 0 picks one.
   std::string metrics_listen;
   // "text" or "json" (one JSON object per line).

@@ -30,14 +30,12 @@ class RefusedWriter final : public grpc::ServerWriteReactor<T> {
   void OnDone() override { delete this; }
 };
 
-// The client a call comes from, for per-client limits: the peer's address without its port
-// ("ipv4:127.0.0.1", "unix" for every caller on a unix socket).
-std::string ClientOf(const grpc::CallbackServerContext& context) {
-  const std::string peer = context.peer();
-  if (peer.rfind("unix:", 0) == 0) return "unix";
-  const std::size_t colon = peer.rfind(':');
-  return colon == std::string::npos || colon < 5 ? peer : peer.substr(0, colon);
-}
+template <typename T>
+class RefusedReader final : public grpc::ServerReadReactor<T> {
+ public:
+  explicit RefusedReader(const Status& status) { this->Finish(status); }
+  void OnDone() override { delete this; }
+};
 
 // Receives one blob through an UploadAssembler (upload_assembler.h) and stores it once it is
 // complete and verified. The buffer grows within the daemon's budget for unfinished uploads
@@ -47,8 +45,10 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadBlobRequest
   UploadReactor(grpc::CallbackServerContext* context, v1::UploadBlobResponse* response,
                 cache::BlobStore& store, ServiceMetrics& metrics, ActivityClock& activity,
                 std::int64_t max_blob_bytes, UploadLimits& limits, std::uint64_t id,
-                const std::string& client)
+                const std::string& client, BlobGrants& grants)
       : context_(context),
+        client_(client),
+        grants_(grants),
         response_(response),
         store_(store),
         metrics_(metrics),
@@ -90,6 +90,7 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadBlobRequest
     }
     metrics_.BytesReceived(static_cast<std::int64_t>(request_.data().size()));
     if (assembler_.already_present()) {
+      grants_.Grant(client_, request_.digest().hash());
       *response_->mutable_digest() = request_.digest();
       response_->set_already_present(true);
       Finish(Status::OK);
@@ -119,12 +120,15 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadBlobRequest
     } catch (const engine::EngineError& e) {
       return ToGrpcStatus(e);
     }
+    grants_.Grant(client_, digest.hash);
     response_->mutable_digest()->set_hash(digest.hash);
     response_->mutable_digest()->set_size_bytes(digest.size_bytes);
     return Status::OK;
   }
 
   grpc::CallbackServerContext* const context_;
+  const std::string client_;
+  BlobGrants& grants_;
   v1::UploadBlobResponse* response_;
   cache::BlobStore& store_;
   ServiceMetrics& metrics_;
@@ -175,6 +179,11 @@ class BlobReactor final : public grpc::ServerWriteReactor<v1::BlobChunk> {
   v1::BlobChunk chunk_;
 };
 
+// Lets `client` read every output of a finished job.
+void GrantOutputs(BlobGrants& grants, const std::string& client, const v1::Done& done) {
+  for (const v1::OutputFile& f : done.outputs()) grants.Grant(client, f.digest().hash());
+}
+
 // Streams a job's events after `after_seq` until its Done or Failed event, then finishes with the
 // job's status. The job wakes the reactor after each event; the reactor pulls the events it has
 // not sent (superseded progress is skipped for a slow reader).
@@ -184,9 +193,10 @@ class EventReactor final : public grpc::ServerWriteReactor<v1::BakeEvent> {
   // metadata "probebake-attachment" carries the id, added before anything can be written).
   // `submitted`: the stream of a Bake call, whose caller Scheduler::Submit counted as pending
   // until this stream is subscribed.
+  // The caller (`client`) is granted the job's outputs (auth.h) as its Done event is sent.
   EventReactor(grpc::CallbackServerContext* context, std::shared_ptr<Job> job,
-               std::uint32_t after_seq, bool submitted)
-      : job_(std::move(job)), last_seq_(after_seq) {
+               std::uint32_t after_seq, bool submitted, BlobGrants& grants, std::string client)
+      : job_(std::move(job)), grants_(grants), client_(std::move(client)), last_seq_(after_seq) {
     subscription_ = job_->Subscribe([this] { Wake(); });
     if (submitted) job_->CallerSubscribed();
     context->AddInitialMetadata(std::string(contract::kAttachmentMetadata),
@@ -237,6 +247,7 @@ class EventReactor final : public grpc::ServerWriteReactor<v1::BakeEvent> {
     if (events.empty()) return;
     current_ = std::move(events.front());
     last_seq_ = current_.seq();
+    if (current_.has_done()) GrantOutputs(grants_, client_, current_.done());
     writing_ = true;
     StartWrite(&current_);
   }
@@ -249,6 +260,8 @@ class EventReactor final : public grpc::ServerWriteReactor<v1::BakeEvent> {
 
   std::shared_ptr<Job> job_;
   std::uint64_t subscription_ = 0;
+  BlobGrants& grants_;
+  const std::string client_;
   std::mutex mutex_;
   std::uint32_t last_seq_;
   v1::BakeEvent current_;
@@ -279,13 +292,20 @@ ProbeBakeService::ProbeBakeService(ServiceInfo info, cache::BlobStore& store, Sc
       metrics_(metrics),
       logger_(logger),
       activity_(activity),
-      uploads_(info_.uploads) {}
+      uploads_(info_.uploads),
+      tokens_(info_.tokens_file) {}
 
 grpc::ServerUnaryReactor* ProbeBakeService::FindMissingBlobs(
     grpc::CallbackServerContext* context, const v1::FindMissingBlobsRequest* request,
     v1::FindMissingBlobsResponse* response) {
   activity_.Touch();
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  Status denied;
+  const std::optional<Caller> caller = Authenticate(*context, tokens_, &denied);
+  if (!caller) {
+    reactor->Finish(denied);
+    return reactor;
+  }
   if (request->digests_size() > kMaxFindMissing) {
     reactor->Finish(Status(StatusCode::INVALID_ARGUMENT,
                            "digests: " + std::to_string(request->digests_size()) +
@@ -302,7 +322,14 @@ grpc::ServerUnaryReactor* ProbeBakeService::FindMissingBlobs(
     }
     digests.push_back(FromProto(request->digests(i)));
   }
-  for (const cache::BlobDigest& d : store_.FindMissing(digests)) {
+  // A blob the caller may not read is missing to it: it uploads it (and is granted it then).
+  std::vector<cache::BlobDigest> held;
+  for (const cache::BlobDigest& d : digests)
+    if (grants_.Allowed(*caller, d.hash)) held.push_back(d);
+  std::vector<cache::BlobDigest> missing = store_.FindMissing(held);
+  for (const cache::BlobDigest& d : digests)
+    if (!grants_.Allowed(*caller, d.hash)) missing.push_back(d);
+  for (const cache::BlobDigest& d : missing) {
     v1::Digest* m = response->add_missing_digests();
     m->set_hash(d.hash);
     m->set_size_bytes(d.size_bytes);
@@ -314,21 +341,34 @@ grpc::ServerUnaryReactor* ProbeBakeService::FindMissingBlobs(
 grpc::ServerReadReactor<v1::UploadBlobRequest>* ProbeBakeService::UploadBlob(
     grpc::CallbackServerContext* context, v1::UploadBlobResponse* response) {
   activity_.Touch();
+  Status denied;
+  const std::optional<Caller> caller = Authenticate(*context, tokens_, &denied);
+  if (!caller) return new RefusedReader<v1::UploadBlobRequest>(denied);
   return new UploadReactor(context, response, store_, metrics_, activity_, info_.max_blob_bytes,
-                           uploads_, next_upload_.fetch_add(1), ClientOf(*context));
+                           uploads_, next_upload_.fetch_add(1), caller->client, grants_);
 }
 
 int ProbeBakeService::ExpireIdleUploads() { return uploads_.ExpireIdle(); }
 
+std::shared_ptr<Job> ProbeBakeService::FindVisible(const std::string& id, const Caller& caller) {
+  std::shared_ptr<Job> job = scheduler_.Find(id);
+  if (job && !caller.admin && !job->OwnedBy(caller.client)) return nullptr;
+  return job;
+}
+
 grpc::ServerWriteReactor<v1::BlobChunk>* ProbeBakeService::GetBlob(
-    grpc::CallbackServerContext*, const v1::GetBlobRequest* request) {
+    grpc::CallbackServerContext* context, const v1::GetBlobRequest* request) {
   activity_.Touch();
+  Status denied;
+  const std::optional<Caller> caller = Authenticate(*context, tokens_, &denied);
+  if (!caller) return new RefusedWriter<v1::BlobChunk>(denied);
   if (Status s = CheckDigest(request->digest(), "digest", std::numeric_limits<std::int64_t>::max());
       !s.ok()) {
     return new RefusedWriter<v1::BlobChunk>(s);
   }
   const cache::BlobDigest digest = FromProto(request->digest());
-  cache::BlobBytes bytes = store_.Get(digest);
+  // Another client's blob is not on the server, as far as this caller can tell.
+  cache::BlobBytes bytes = grants_.Allowed(*caller, digest.hash) ? store_.Get(digest) : nullptr;
   if (!bytes) {
     return new RefusedWriter<v1::BlobChunk>(
         Status(StatusCode::NOT_FOUND, "GetBlob: " + digest.ToString() + " is not on the server"));
@@ -336,7 +376,8 @@ grpc::ServerWriteReactor<v1::BlobChunk>* ProbeBakeService::GetBlob(
   return new BlobReactor(std::move(bytes), metrics_);
 }
 
-grpc::Status ProbeBakeService::PrepareJob(const v1::BakeRequest& request, JobInput* input) {
+grpc::Status ProbeBakeService::PrepareJob(const v1::BakeRequest& request, const Caller& caller,
+                                          JobInput* input) {
   const bool one = request.has_probe();
   const int faces = request.faces_size();
   if (one == (faces > 0)) {
@@ -369,7 +410,8 @@ grpc::Status ProbeBakeService::PrepareJob(const v1::BakeRequest& request, JobInp
     return ToGrpcStatus(e);
   }
   for (const auto& [field, d] : digests) {
-    cache::BlobBytes bytes = store_.Get(FromProto(*d));
+    cache::BlobBytes bytes =
+        grants_.Allowed(caller, d->hash()) ? store_.Get(FromProto(*d)) : nullptr;
     if (!bytes) {
       return Status(StatusCode::FAILED_PRECONDITION,
                     field + ": " + FromProto(*d).ToString() +
@@ -394,8 +436,12 @@ grpc::Status ProbeBakeService::PrepareJob(const v1::BakeRequest& request, JobInp
 grpc::ServerWriteReactor<v1::BakeEvent>* ProbeBakeService::Bake(
     grpc::CallbackServerContext* context, const v1::BakeRequest* request) {
   activity_.Touch();
+  Status denied;
+  const std::optional<Caller> caller = Authenticate(*context, tokens_, &denied);
+  if (!caller) return new RefusedWriter<v1::BakeEvent>(denied);
   JobInput input;
-  Status status = PrepareJob(*request, &input);
+  input.client = caller->client;
+  Status status = PrepareJob(*request, *caller, &input);
   if (!status.ok()) {
     metrics_.JobFinished(OutcomeLabel(status));
     logger_.Info("bake request refused",
@@ -405,18 +451,23 @@ grpc::ServerWriteReactor<v1::BakeEvent>* ProbeBakeService::Bake(
   }
   std::shared_ptr<Job> job = scheduler_.Submit(std::move(input), SteadyDeadline(*context), &status);
   if (!job) return new RefusedWriter<v1::BakeEvent>(status);
-  return new EventReactor(context, std::move(job), 0, /*submitted=*/true);
+  job->AddOwner(caller->client);
+  return new EventReactor(context, std::move(job), 0, /*submitted=*/true, grants_, caller->client);
 }
 
 grpc::ServerWriteReactor<v1::BakeEvent>* ProbeBakeService::WatchJob(
     grpc::CallbackServerContext* context, const v1::WatchJobRequest* request) {
   activity_.Touch();
-  std::shared_ptr<Job> job = scheduler_.Find(request->job_id());
+  Status denied;
+  const std::optional<Caller> caller = Authenticate(*context, tokens_, &denied);
+  if (!caller) return new RefusedWriter<v1::BakeEvent>(denied);
+  std::shared_ptr<Job> job = FindVisible(request->job_id(), *caller);
   if (!job) {
     return new RefusedWriter<v1::BakeEvent>(Status(
         StatusCode::NOT_FOUND, "job_id: no job \"" + request->job_id().substr(0, 64) + "\""));
   }
-  return new EventReactor(context, std::move(job), request->after_seq(), /*submitted=*/false);
+  return new EventReactor(context, std::move(job), request->after_seq(), /*submitted=*/false,
+                          grants_, caller->client);
 }
 
 grpc::ServerUnaryReactor* ProbeBakeService::CancelJob(grpc::CallbackServerContext* context,
@@ -424,8 +475,16 @@ grpc::ServerUnaryReactor* ProbeBakeService::CancelJob(grpc::CallbackServerContex
                                                       v1::CancelJobResponse* response) {
   activity_.Touch();
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  Status denied;
+  const std::optional<Caller> caller = Authenticate(*context, tokens_, &denied);
+  if (!caller) {
+    reactor->Finish(denied);
+    return reactor;
+  }
   std::size_t others = 0;
-  std::shared_ptr<Job> job = scheduler_.Cancel(request->job_id(), request->attachment(), &others);
+  std::shared_ptr<Job> job;
+  if (FindVisible(request->job_id(), *caller))
+    job = scheduler_.Cancel(request->job_id(), request->attachment(), &others);
   if (!job) {
     reactor->Finish(Status(StatusCode::NOT_FOUND,
                            "job_id: no job \"" + request->job_id().substr(0, 64) + "\""));
@@ -449,7 +508,13 @@ grpc::ServerUnaryReactor* ProbeBakeService::GetJob(grpc::CallbackServerContext* 
                                                    v1::JobStatus* response) {
   activity_.Touch();
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  std::shared_ptr<Job> job = scheduler_.Find(request->job_id());
+  Status denied;
+  const std::optional<Caller> caller = Authenticate(*context, tokens_, &denied);
+  if (!caller) {
+    reactor->Finish(denied);
+    return reactor;
+  }
+  std::shared_ptr<Job> job = FindVisible(request->job_id(), *caller);
   if (!job) {
     reactor->Finish(Status(StatusCode::NOT_FOUND,
                            "job_id: no job \"" + request->job_id().substr(0, 64) + "\""));
@@ -457,6 +522,8 @@ grpc::ServerUnaryReactor* ProbeBakeService::GetJob(grpc::CallbackServerContext* 
   }
   response->set_job_id(job->id());
   *response->mutable_last_event() = job->LastEvent();
+  if (response->last_event().has_done())
+    GrantOutputs(grants_, caller->client, response->last_event().done());
   response->set_state(job->state());
   reactor->Finish(Status::OK);
   return reactor;
@@ -466,6 +533,12 @@ grpc::ServerUnaryReactor* ProbeBakeService::ServerInfo(grpc::CallbackServerConte
                                                        const v1::ServerInfoRequest*,
                                                        v1::ServerInfoResponse* response) {
   activity_.Touch();
+  Status denied;
+  if (!Authenticate(*context, tokens_, &denied)) {
+    grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+    reactor->Finish(denied);
+    return reactor;
+  }
   response->set_version(info_.version);
   response->set_engine_version(info_.engine_version);
   response->set_kernel_digest(info_.kernel_digest);

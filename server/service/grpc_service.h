@@ -15,6 +15,7 @@
 #include "probebake/v1/service.grpc.pb.h"
 #include "service/activity.h"
 #include "service/logger.h"
+#include "service/auth.h"
 #include "service/metrics.h"
 #include "service/upload_assembler.h"
 #include "service/uploads.h"
@@ -37,6 +38,7 @@ struct ServiceInfo {
   std::int64_t max_blob_bytes = std::int64_t{1} << 30;
   engine::LoadLimits limits;  // applied to every probe
   UploadLimitOptions uploads;  // unfinished uploads (uploads.h)
+  std::string tokens_file;     // bearer tokens of TCP callers (auth.h); "" = none
   engine::CostLimits cost_limits;  // admission of every job (engine/pipeline/cost.h)
   bool opencl = false;             // the bake slots have an OpenCL device
 };
@@ -69,10 +71,14 @@ class ProbeBakeService final : public v1::ProbeBake::CallbackService {
 
   // Ends the upload streams idle for longer than the limit; called periodically. Returns how many.
   int ExpireIdleUploads();
+  // Re-reads the token file if it changed; "" or the error (the old tokens stay).
+  std::string ReloadTokens() { return tokens_.ReloadIfChanged(); }
   const UploadLimits& uploads() const { return uploads_; }
 
  private:
-  grpc::Status PrepareJob(const v1::BakeRequest& request, JobInput* input);
+  grpc::Status PrepareJob(const v1::BakeRequest& request, const Caller& caller, JobInput* input);
+  // The job if `caller` may see it (auth.h), else nullptr (as for an unknown id).
+  std::shared_ptr<Job> FindVisible(const std::string& id, const Caller& caller);
 
   const ServiceInfo info_;
   cache::BlobStore& store_;
@@ -81,6 +87,8 @@ class ProbeBakeService final : public v1::ProbeBake::CallbackService {
   Logger& logger_;
   ActivityClock& activity_;
   UploadLimits uploads_;
+  TokenTable tokens_;
+  BlobGrants grants_;
   std::atomic<std::uint64_t> next_upload_{1};
 };
 

@@ -13,6 +13,7 @@
 #include <map>
 #include <mutex>
 #include <optional>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -37,6 +38,7 @@ struct JobInput {
   // one job, unless skip_cache.
   std::string key;
   bool skip_cache = false;  // neither look up nor store the result; join no other job
+  std::string client;       // who submitted it (service/auth.h): fair queueing and job limits
 };
 
 class Job {
@@ -93,6 +95,17 @@ class Job {
   void AddPendingCaller() { pending_callers_.fetch_add(1); }
   void CallerSubscribed() { pending_callers_.fetch_sub(1); }
 
+  // The clients that submitted this job (service/auth.h): identical requests share one job, and
+  // each submitter may watch, cancel and fetch it.
+  void AddOwner(const std::string& client) {
+    std::lock_guard lock(mutex_);
+    owners_.insert(client);
+  }
+  bool OwnedBy(const std::string& client) const {
+    std::lock_guard lock(mutex_);
+    return owners_.contains(client);
+  }
+
   // The first reason given wins. The bake notices at its next JobControl::Check().
   void RequestCancel(CancelReason reason);
   CancelReason cancel_reason() const { return cancel_reason_.load(); }
@@ -114,6 +127,7 @@ class Job {
   v1::JobState state_ = v1::JOB_STATE_QUEUED;
   grpc::Status final_status_;
   Clock::time_point finished_at_{};
+  std::set<std::string> owners_;
 
   std::mutex subscribers_mutex_;  // held while callbacks run
   std::map<std::uint64_t, std::function<void()>> subscribers_;

@@ -41,6 +41,33 @@ std::string Scheduler::NewIdLocked() {
   }
 }
 
+std::size_t Scheduler::ClientJobsLocked(const std::string& client) const {
+  std::size_t n = 0;
+  for (const auto& j : queue_) n += j->input().client == client ? 1 : 0;
+  for (const auto& j : running_) n += j->input().client == client ? 1 : 0;
+  return n;
+}
+
+std::deque<std::shared_ptr<Job>>::iterator Scheduler::NextLocked() {
+  std::unordered_map<std::string, std::size_t> running;
+  for (const auto& j : running_) ++running[j->input().client];
+  const auto rank = [&](const Job& j) {
+    const auto last = last_start_.find(j.input().client);
+    return std::pair{running[j.input().client], last == last_start_.end() ? 0 : last->second};
+  };
+  auto best = queue_.begin();
+  auto best_rank = rank(**best);
+  for (auto it = std::next(queue_.begin()); it != queue_.end(); ++it) {
+    const auto r = rank(**it);
+    if (r < best_rank) {  // ties keep the older job
+      best = it;
+      best_rank = r;
+    }
+  }
+  last_start_[(*best)->input().client] = ++starts_;
+  return best;
+}
+
 std::vector<std::shared_ptr<Job>> Scheduler::QueueSnapshotLocked() const {
   return {queue_.begin(), queue_.end()};
 }
@@ -99,6 +126,12 @@ std::shared_ptr<Job> Scheduler::Submit(JobInput input, std::optional<Clock::time
                                    " running, " + std::to_string(queue_.size()) +
                                    " queued, max_queued_jobs " +
                                    std::to_string(options_.max_queued) + "); retry later");
+      } else if (options_.max_jobs_per_client > 0 &&
+                 ClientJobsLocked(input.client) >= options_.max_jobs_per_client) {
+        *status = grpc::Status(grpc::StatusCode::RESOURCE_EXHAUSTED,
+                               "this client has " + std::to_string(options_.max_jobs_per_client) +
+                                   " jobs queued or running (max_jobs_per_client); retry when "
+                                   "one has finished");
       } else {
         job = std::make_shared<Job>(NewIdLocked(), std::move(input), now, deadline);
         job->AddPendingCaller();
@@ -277,8 +310,9 @@ void Scheduler::WorkerLoop(engine::EngineContext& context) {
       std::unique_lock lock(mutex_);
       work_cv_.wait(lock, [&] { return stopping_ || !queue_.empty(); });
       if (stopping_) return;
-      job = queue_.front();
-      queue_.pop_front();
+      const auto next = NextLocked();
+      job = *next;
+      queue_.erase(next);
       running_.insert(job);
       queue = QueueSnapshotLocked();
       UpdateGaugesLocked();
@@ -299,6 +333,7 @@ void Scheduler::WorkerLoop(engine::EngineContext& context) {
     {
       std::lock_guard lock(mutex_);
       running_.erase(job);
+      if (ClientJobsLocked(job->input().client) == 0) last_start_.erase(job->input().client);
       UpdateGaugesLocked();
     }
     activity_.Touch();

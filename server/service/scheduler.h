@@ -1,7 +1,13 @@
-// The daemon's job queue: a bounded FIFO in front of a fixed set of bake slots (one worker thread
-// and one EngineContext each, created by the composition root). Submitting to a full queue fails
-// at once with RESOURCE_EXHAUSTED; jobs are kept after they end for `retention_seconds` so that
-// WatchJob, GetJob and fetches work after a disconnect.
+// The daemon's job queue: a bounded queue in front of a fixed set of bake slots (one worker thread
+// and one EngineContext each, created by the composition root). Submitting to a full queue, or
+// past the client's max_jobs_per_client, fails at once with RESOURCE_EXHAUSTED; jobs are kept
+// after they end for `retention_seconds` so that WatchJob, GetJob and fetches work after a
+// disconnect.
+//
+// Fair queueing: a free slot takes the oldest queued job of the client with the fewest running
+// jobs and, among those, the one served longest ago (a client with nothing running or recently
+// started first), so one client's long batch does not make the others wait behind all of it:
+// clients get slots in turn, and within a client jobs run in submission order.
 #pragma once
 
 #include <grpcpp/support/status.h>
@@ -41,6 +47,9 @@ struct SchedulerOptions {
   double max_job_seconds = 0;
   // How long finished jobs are remembered, in seconds.
   double retention_seconds = 600;
+  // Jobs one client (JobInput::client) may have queued or running; one more is
+  // RESOURCE_EXHAUSTED (0 = no limit). A request attached to an identical job does not count.
+  std::uint32_t max_jobs_per_client = 8;
 };
 
 class Scheduler {
@@ -97,6 +106,9 @@ class Scheduler {
   void FailQueued(const std::shared_ptr<Job>& job, const grpc::Status& status);
   void RecordOutcome(const Job& job);
   std::vector<std::shared_ptr<Job>> QueueSnapshotLocked() const;
+  // The queued job a free slot takes next (fair queueing, file comment); queue_ is not empty.
+  std::deque<std::shared_ptr<Job>>::iterator NextLocked();
+  std::size_t ClientJobsLocked(const std::string& client) const;
   void UpdateGaugesLocked();
   std::string NewIdLocked();
 
@@ -118,6 +130,9 @@ class Scheduler {
   bool stopping_ = false;
   std::mt19937_64 id_rng_;
   std::vector<std::thread> workers_;
+  // Fair queueing: the start number of each client's latest job (clients with jobs only).
+  std::unordered_map<std::string, std::uint64_t> last_start_;
+  std::uint64_t starts_ = 0;
 };
 
 // The metrics label of a finished job: "ok" or the status name in lower case.

@@ -488,6 +488,48 @@ def check_unreachable(c, scene, prefs, tmp):
              "unreachable server: no output folder")
 
 
+def check_token(c, scene, prefs, tmp, probebaked):
+    """A daemon that needs a bearer token on TCP: without the token the bake fails as refused
+    credentials (exit 9); with the token in the preferences it goes through."""
+    folder = os.path.join(tmp, "auth")
+    os.makedirs(folder, mode=0o700)
+    token = "blender-team-token-0123456789"
+    with open(os.path.join(folder, "tokens.txt"), "w") as f:
+        f.write("lookdev %s\n" % token)
+    ready = os.path.join(folder, "ready.json")
+    log = open(os.path.join(folder, "probebaked.log"), "w")
+    proc = subprocess.Popen(
+        [probebaked, "serve", "--listen", "127.0.0.1:0", "--ready-file", ready,
+         "--auth-tokens-file", os.path.join(folder, "tokens.txt")],
+        stdout=log, stderr=subprocess.STDOUT, stdin=subprocess.DEVNULL)
+    saved = prefs.server, prefs.token
+    try:
+        until = time.monotonic() + 30
+        while not os.path.exists(ready) and proc.poll() is None and time.monotonic() < until:
+            time.sleep(0.05)
+        with open(ready) as f:
+            prefs.server = json.load(f)["listen"][0]
+        world = make_world("Guarded", scene.world.node_tree.nodes["Environment Texture"].image
+                           .filepath)
+        scene.world = world
+        prefs.token = ""
+        os.environ.pop("PROBEBAKE_TOKEN", None)
+        result, exc = run_operator_rebake()
+        c.expect(result == {"CANCELLED"} and world.probebake.state == "failed"
+                 and "refused the credentials" in world.probebake.last_error,
+                 "no token: the bake fails as refused credentials: %s"
+                 % world.probebake.last_error)
+        prefs.token = token
+        result, exc = run_operator_rebake()
+        c.expect(world.probebake.state == "done",
+                 "with the token in the preferences the bake goes through (%s: %s)"
+                 % (world.probebake.state, world.probebake.last_error))
+    finally:
+        prefs.server, prefs.token = saved
+        stop_daemon(proc)
+        log.close()
+
+
 def check_bad_probe(c, scene, tmp):
     bad = os.path.join(tmp, "broken.exr")
     with open(bad, "wb") as f:
@@ -562,6 +604,7 @@ def main():
             raise _Quick()
         check_cancel(c, scene, operators, tmp, prefs.probebake_path, server)
         check_unreachable(c, scene, prefs, tmp)
+        check_token(c, scene, prefs, tmp, os.path.abspath(args.probebaked))
         check_bad_probe(c, scene, tmp)
         check_load_cancels(c, scene, operators, tmp)  # last: it replaces the scene
         rc = stop_daemon(daemon)

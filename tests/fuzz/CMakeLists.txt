@@ -29,5 +29,6 @@ if(NOT PROBEBAKE_FUZZ)
   # The fuzzers themselves, for a short fixed time each, in a clang tree of their own.
   add_test(NAME fuzz_run COMMAND ${PROJECT_SOURCE_DIR}/scripts/fuzz.sh
            --seconds ${PROBEBAKE_FUZZ_SECONDS} --build ${CMAKE_BINARY_DIR}/fuzz)
-  set_tests_properties(fuzz_run PROPERTIES LABELS fuzz TIMEOUT 1800)
+  # Alone: it builds a tree and keeps both cores busy, which timing-sensitive tests must not share.
+  set_tests_properties(fuzz_run PROPERTIES LABELS fuzz TIMEOUT 1800 RUN_SERIAL TRUE)
 endif()

@@ -27,6 +27,7 @@ EXIT_UNAVAILABLE = 4
 EXIT_CANCELLED = 5
 EXIT_EXHAUSTED = 6
 EXIT_IO = 7
+EXIT_UNAUTHENTICATED = 9
 
 _EXIT_MEANING = {
     EXIT_INTERNAL: "internal error",
@@ -36,6 +37,8 @@ _EXIT_MEANING = {
     EXIT_CANCELLED: "cancelled",
     EXIT_EXHAUSTED: "over a limit or the server is busy (retry later)",
     EXIT_IO: "the outputs could not be written",
+    EXIT_UNAUTHENTICATED: "the server refused the credentials (set the token, CA or client "
+                          "certificate in the add-on preferences)",
 }
 
 # The spec forms the add-on can produce from a scene.

@@ -94,7 +94,8 @@ def start_session(context, world):
         suffix = "" if form == specs[0][0] else "." + form
         attempts.append((form, spec, os.path.join(base, name + suffix + ".spec.json")))
 
-    session = core.BakeSession(probebake, probe, out_dir, attempts, server=server)
+    session = core.BakeSession(probebake, probe, out_dir, attempts, server=server,
+                               env=preferences.cli_environment(prefs))
     _sessions[world.name] = session
     settings.state = "running"
     settings.last_error = ""
