@@ -63,9 +63,9 @@ def run_config(name, flags, args, work):
         def client(i):
             for r in range(args.requests):
                 if i == 0:
-                    spec = {"input": {"face_size": 64},
+                    spec = {"input": {"face_size": 128},
                             "specular": {"lobe": "ggx", "profile": "reference",
-                                         "levels": [{"roughness": 0.3 + 0.01 * r, "size": 32}]}}
+                                         "levels": [{"roughness": 0.3 + 0.01 * r, "size": 64}]}}
                 else:
                     spec = {"input": {"face_size": 128}, "irradiance": {"size": 16},
                             "specular": {"lobe": "ggx", "levels": [

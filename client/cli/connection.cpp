@@ -130,9 +130,10 @@ std::string ReadPem(const std::string& path, const char* what) {
 
 std::shared_ptr<grpc::Channel> MakeChannel(const ServerTarget& target) {
   grpc::ChannelArguments args;
-  // Reconnect quickly: the server is local or on the build farm's network.
+  // Reconnect quickly: the server is local or on the build farm's network. Not
+  // GRPC_ARG_MIN_RECONNECT_BACKOFF_MS: gRPC also takes it as the shortest time a connection
+  // attempt may take, and a loaded server's handshake can take longer than a short one.
   args.SetInt(GRPC_ARG_INITIAL_RECONNECT_BACKOFF_MS, 100);
-  args.SetInt(GRPC_ARG_MIN_RECONNECT_BACKOFF_MS, 100);
   args.SetInt(GRPC_ARG_MAX_RECONNECT_BACKOFF_MS, 1000);
   const ClientCredentials& c = target.credentials;
   std::shared_ptr<grpc::ChannelCredentials> credentials = grpc::InsecureChannelCredentials();
