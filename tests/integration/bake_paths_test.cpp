@@ -112,6 +112,31 @@ TEST_F(BakePaths, ProbeNameCannotForgeALogLine) {
       << log;
 }
 
+TEST_F(BakePaths, ProbeNameCannotForgeAJsonLogLine) {
+  Daemon d({"127.0.0.1:0"}, {"--log-format", "json"});
+  auto stub = d.Stub();
+  const std::string probe = ReadFile(work_ / "probe.exr");
+  ASSERT_TRUE(Upload(*stub, probe).ok());
+  v1::BakeRequest request = MakeRequest(probe, kSmallSpec);
+  const std::string name = "a.exr\n{\"level\":\"error\",\"msg\":\"forged\"}";
+  request.set_probe_name(name);
+  const StreamOutcome r = BakeStream(*stub, request, 60s);
+  ASSERT_TRUE(r.status.ok()) << r.status.error_message();
+  EXPECT_EQ(d.Stop(), 0);
+  // Every line is one JSON object; the name is a field of one, never a line of its own.
+  std::istringstream lines(d.Log());
+  std::string line;
+  bool seen = false;
+  while (std::getline(lines, line)) {
+    if (line.empty()) continue;
+    const json event = json::parse(line, nullptr, /*allow_exceptions=*/false);
+    ASSERT_TRUE(event.is_object()) << line;
+    EXPECT_NE(event.value("msg", ""), "forged") << line;
+    seen = seen || event.value("probe", "") == name;
+  }
+  EXPECT_TRUE(seen) << d.Log();
+}
+
 // A result whose manifest carries warnings (an output measured over its bound) prints them on
 // stderr wherever it is baked or served from. The entry is planted in a cache folder that every
 // path then reads: the one-shot bake, the batch, and the daemon behind `probebake bake`.
