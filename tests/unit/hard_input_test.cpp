@@ -421,6 +421,33 @@ TEST(HardInputDeathTest, HeaderClaiming100000SquaredIsRefused) {
   ExpectRefusedWithoutHugeAllocation(PatchedExr(100000, 100000), "patched OpenImageIO file");
 }
 
+// A few hundred bytes whose header declares a string attribute of 1.8 GB: OpenEXR allocates an
+// attribute's declared size before reading it (its file checker too, which found this: the fuzz
+// target's regression input tests/fuzz/regressions/probe/exr_string_attribute_2gb.exr). Refused
+// before OpenEXR sees it, within the address-space cap.
+std::vector<std::byte> HugeAttributeExr() {
+  std::string h("\x76\x2f\x31\x01\x02\x00\x00\x00", 8);
+  h += std::string("comments\0string\0", 16);
+  const std::uint32_t size = 0x70000000;
+  for (int i = 0; i < 4; ++i) h += static_cast<char>((size >> (8 * i)) & 0xff);
+  h += std::string(200, 'x');
+  std::vector<std::byte> bytes(h.size());
+  std::memcpy(bytes.data(), h.data(), h.size());
+  return bytes;
+}
+
+TEST(HardInputDeathTest, AttributeLargerThanTheFileIsRefusedBeforeOpenExrAllocatesIt) {
+  GTEST_FLAG_SET(death_test_style, "threadsafe");
+  ExpectRefusedWithoutHugeAllocation(HugeAttributeExr(), "a 1.8 GB string attribute");
+  const std::string regression =
+      std::string(PROBEBAKE_TEST_DATA) + "/../fuzz/regressions/probe/exr_string_attribute_2gb.exr";
+  ExpectRefusedWithoutHugeAllocation(ReadFileBytes(regression, {}), "the fuzzer's input");
+  const std::string msg = ExpectError(ErrorCode::kMalformedInput, [&] {
+    LoadProbe(HugeAttributeExr(), {}, {}, "huge.exr");
+  });
+  EXPECT_NE(msg.find("declares an attribute larger than the file"), std::string::npos) << msg;
+}
+
 // A header over the size limits is kLimitExceeded whatever the format: an OpenEXR header's
 // dataWindow is checked before OpenEXR's file checker (which would call it corrupt), as the
 // Radiance header is.

@@ -88,12 +88,28 @@ void CheckImageLimits(std::int64_t w, std::int64_t h, std::int64_t channels,
           ")");
 }
 
-// The size of the first part's dataWindow from an OpenEXR header, read attribute by attribute
-// within the bytes (name, type, int32 size, value), without decoding anything; nullopt when the
-// header does not say (the file checker then judges it).
-std::optional<std::pair<std::int64_t, std::int64_t>> ExrDataWindowSize(
-    std::span<const std::byte> bytes) {
+// What the attribute walk of an OpenEXR header finds, read within the bytes (name, type, int32
+// size, value) without decoding anything: whether every header of the file is complete with every
+// attribute's declared size inside the file, and the size of the first part's dataWindow. OpenEXR
+// allocates an attribute's declared size before it reads the value, so a few hundred bytes that
+// declare a 2 GB string attribute would make even its file checker allocate 2 GB: such a file is
+// refused before OpenEXR sees it (tests/fuzz/regressions/probe).
+struct ExrHeaderScan {
+  bool bounded = false;
+  std::optional<std::pair<std::int64_t, std::int64_t>> data_window;
+};
+
+ExrHeaderScan ScanExrHeader(std::span<const std::byte> bytes) {
+  ExrHeaderScan scan;
+  if (bytes.size() < 8) return scan;
+  const auto read_i32 = [&](std::size_t where) {
+    std::uint32_t v = 0;
+    for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<std::uint8_t>(bytes[where + i]);
+    return static_cast<std::int32_t>(v);
+  };
+  const bool multipart = (read_i32(4) & 0x1000) != 0;
   std::size_t at = 8;  // magic number and version
+  // A name or type: at most 255 bytes and a terminating 0 (OpenEXR's own limit).
   const auto read_string = [&](std::string* out) {
     const std::size_t begin = at;
     while (at < bytes.size() && bytes[at] != std::byte{0} && at - begin < 256) ++at;
@@ -102,27 +118,34 @@ std::optional<std::pair<std::int64_t, std::int64_t>> ExrDataWindowSize(
     ++at;
     return true;
   };
-  const auto read_i32 = [&](std::size_t where) {
-    std::uint32_t v = 0;
-    for (int i = 3; i >= 0; --i) v = (v << 8) | static_cast<std::uint8_t>(bytes[where + i]);
-    return static_cast<std::int32_t>(v);
-  };
-  for (int attribute = 0; attribute < 1024; ++attribute) {
-    std::string attr, type;
-    if (!read_string(&attr) || attr.empty() || !read_string(&type)) return std::nullopt;
-    if (at + 4 > bytes.size()) return std::nullopt;
-    const std::int32_t size = read_i32(at);
-    at += 4;
-    if (size < 0 || static_cast<std::size_t>(size) > bytes.size() - at) return std::nullopt;
-    if (attr == "dataWindow" && type == "box2i" && size == 16) {
-      const std::int64_t xmin = read_i32(at), ymin = read_i32(at + 4);
-      const std::int64_t xmax = read_i32(at + 8), ymax = read_i32(at + 12);
-      if (xmax < xmin || ymax < ymin) return std::nullopt;
-      return std::pair{xmax - xmin + 1, ymax - ymin + 1};
+  for (int header = 0; header < 1024; ++header) {
+    for (int attribute = 0;; ++attribute) {
+      if (attribute >= 4096) return scan;
+      std::string attr, type;
+      if (!read_string(&attr)) return scan;
+      if (attr.empty()) break;  // the end of this header
+      if (!read_string(&type) || at + 4 > bytes.size()) return scan;
+      const std::int32_t size = read_i32(at);
+      at += 4;
+      if (size < 0 || static_cast<std::size_t>(size) > bytes.size() - at) return scan;
+      if (header == 0 && attr == "dataWindow" && type == "box2i" && size == 16) {
+        const std::int64_t xmin = read_i32(at), ymin = read_i32(at + 4);
+        const std::int64_t xmax = read_i32(at + 8), ymax = read_i32(at + 12);
+        if (xmax >= xmin && ymax >= ymin) scan.data_window = std::pair{xmax - xmin + 1, ymax - ymin + 1};
+      }
+      at += static_cast<std::size_t>(size);
     }
-    at += static_cast<std::size_t>(size);
+    if (!multipart) {
+      scan.bounded = true;
+      return scan;
+    }
+    // Multi-part: the headers end with an empty one (a lone 0 byte).
+    if (at < bytes.size() && bytes[at] == std::byte{0}) {
+      scan.bounded = true;
+      return scan;
+    }
   }
-  return std::nullopt;
+  return scan;
 }
 
 }  // namespace
@@ -149,8 +172,14 @@ std::unique_ptr<OIIO::ImageInput> OpenImage(std::span<const std::byte> bytes,
   if (format == ImageFormat::kOpenExr) {
     // A header over the size limits is the same failure kind whatever the format (the file checker
     // below would call it corrupt).
-    if (const auto size = ExrDataWindowSize(bytes)) {
-      CheckImageLimits(size->first, size->second, 0, limits, name);
+    const ExrHeaderScan header = ScanExrHeader(bytes);
+    if (header.data_window) {
+      CheckImageLimits(header.data_window->first, header.data_window->second, 0, limits, name);
+    }
+    if (!header.bounded) {
+      throw EngineError(ErrorCode::kMalformedInput,
+                        name + ": OpenEXR header is truncated or declares an attribute larger "
+                               "than the file");
     }
     // The OSS-Fuzz entry point of OpenEXR: walks the whole file with memory and time limits, so
     // corrupt or hostile headers are refused before the real decoder sees them.
