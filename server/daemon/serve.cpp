@@ -330,6 +330,14 @@ int Serve(ServeConfig config, const std::string& version) {
     std::vector<std::string> bound;
     const std::unique_ptr<grpc::Server> server = StartServer(config, service, logger, bound);
     if (!server) return service::kExitUnavailable;
+    for (const std::string& a : bound) {
+      const bool loopback = a.rfind("127.", 0) == 0 || a.rfind("localhost:", 0) == 0 ||
+                            a.rfind("[::1]", 0) == 0 || a.rfind("unix:", 0) == 0;
+      if (!config.auth_tokens_file.empty() && config.tls_cert_file.empty() && !loopback) {
+        logger.Warn("bearer tokens travel in plaintext on this listener: set tls_cert_file",
+                    {{"address", a}});
+      }
+    }
     logger.Info("serving", {{"listen", bound},
                             {"metrics_port", metrics_port},
                             {"bakes", config.max_concurrent_bakes},

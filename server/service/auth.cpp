@@ -50,27 +50,41 @@ void TokenTable::Load() {
     if (words >> role && role != "admin") throw bad("unknown role \"" + role + "\" (only admin)");
     if (words >> extra) throw bad("expected \"<client> <token> [admin]\"");
     if (token.size() < 16) throw bad("the token is shorter than 16 characters");
+    // Names the daemon gives callers without a token cannot be a token's.
+    if (client == "local" || client.rfind("ipv4:", 0) == 0 || client.rfind("ipv6:", 0) == 0 ||
+        client.rfind("unix", 0) == 0) {
+      throw bad("the client name \"" + client + "\" is reserved (local, unix..., ipv4:..., ipv6:...)");
+    }
     if (!table.emplace(token, Caller{client, role == "admin"}).second)
       throw bad("the token is given twice");
   }
   std::lock_guard lock(mutex_);
   by_token_ = std::move(table);
   mtime_ = mtime;
+  size_ = std::filesystem::file_size(path_, ec);
 }
 
 std::string TokenTable::ReloadIfChanged() {
   if (path_.empty()) return {};
   std::error_code ec;
   const auto mtime = std::filesystem::last_write_time(path_, ec);
+  const auto size = ec ? 0 : std::filesystem::file_size(path_, ec);
   {
     std::lock_guard lock(mutex_);
-    if (ec || mtime == mtime_) return {};
+    if (ec) {
+      if (missing_reported_) return {};
+      missing_reported_ = true;
+      return path_ + ": cannot read the token file (" + ec.message() + ")";
+    }
+    missing_reported_ = false;
+    if (mtime == mtime_ && size == size_) return {};
   }
   try {
     Load();
   } catch (const std::exception& e) {
     std::lock_guard lock(mutex_);
     mtime_ = mtime;  // reported once; the old table stays
+    size_ = size;
     return e.what();
   }
   return {};

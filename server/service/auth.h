@@ -4,7 +4,9 @@
 // permissions) and see everything. Callers over TCP present a bearer token ("authorization:
 // Bearer <token>" metadata) when the daemon has a token file: each line is
 //     <client> <token> [admin]
-// ('#' starts a comment); a call without a known token is UNAUTHENTICATED. Without a token file,
+// ('#' starts a comment); a call without a known token is UNAUTHENTICATED. The file is re-read
+// when its time or size changes: write a new file and rename it into place, so a half-written
+// file is never read. While it cannot be read the last tokens stay (and the log says so). Without a token file,
 // a TCP caller is known by its peer address and, like a unix caller, sees everything.
 //
 // Visibility. A job is visible to the clients that submitted it (identical requests share one
@@ -52,6 +54,8 @@ class TokenTable {
 
   const std::string path_;
   std::filesystem::file_time_type mtime_{};
+  std::uintmax_t size_ = 0;
+  bool missing_reported_ = false;
   mutable std::mutex mutex_;
   std::unordered_map<std::string, Caller> by_token_;
 };

@@ -45,9 +45,9 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadBlobRequest
   UploadReactor(grpc::CallbackServerContext* context, v1::UploadBlobResponse* response,
                 cache::BlobStore& store, ServiceMetrics& metrics, ActivityClock& activity,
                 std::int64_t max_blob_bytes, UploadLimits& limits, std::uint64_t id,
-                const std::string& client, BlobGrants& grants)
+                const Caller& caller, BlobGrants& grants)
       : context_(context),
-        client_(client),
+        client_(caller.client),
         grants_(grants),
         response_(response),
         store_(store),
@@ -57,8 +57,14 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadBlobRequest
         id_(id),
         assembler_(
             max_blob_bytes, [this](std::int64_t bytes) { return limits_.Reserve(id_, bytes); },
-            [this](const cache::BlobDigest& d) { return store_.Get(d) != nullptr; }) {
-    if (!limits_.Open(id_, client, [this] { Expire(); })) {
+            // Only a caller who may read the blob skips sending it: naming a digest proves
+            // nothing, so anyone else uploads the bytes and is granted the blob once they
+            // verify. Presence is a stat of the store, not a read of the blob.
+            [this, caller](const cache::BlobDigest& d) {
+              const cache::BlobDigest one[] = {d};
+              return grants_.Allowed(caller, d.hash) && store_.FindMissing(one).empty();
+            }) {
+    if (!limits_.Open(id_, client_, [this] { Expire(); })) {
       Finish(Status(StatusCode::RESOURCE_EXHAUSTED,
                     "UploadBlob: this client has " +
                         std::to_string(limits_.options().max_per_client) +
@@ -197,7 +203,7 @@ class EventReactor final : public grpc::ServerWriteReactor<v1::BakeEvent> {
   EventReactor(grpc::CallbackServerContext* context, std::shared_ptr<Job> job,
                std::uint32_t after_seq, bool submitted, BlobGrants& grants, std::string client)
       : job_(std::move(job)), grants_(grants), client_(std::move(client)), last_seq_(after_seq) {
-    subscription_ = job_->Subscribe([this] { Wake(); });
+    subscription_ = job_->Subscribe([this] { Wake(); }, client_);
     if (submitted) job_->CallerSubscribed();
     context->AddInitialMetadata(std::string(contract::kAttachmentMetadata),
                                 std::to_string(subscription_));
@@ -345,7 +351,7 @@ grpc::ServerReadReactor<v1::UploadBlobRequest>* ProbeBakeService::UploadBlob(
   const std::optional<Caller> caller = Authenticate(*context, tokens_, &denied);
   if (!caller) return new RefusedReader<v1::UploadBlobRequest>(denied);
   return new UploadReactor(context, response, store_, metrics_, activity_, info_.max_blob_bytes,
-                           uploads_, next_upload_.fetch_add(1), caller->client, grants_);
+                           uploads_, next_upload_.fetch_add(1), *caller, grants_);
 }
 
 int ProbeBakeService::ExpireIdleUploads() { return uploads_.ExpireIdle(); }
@@ -484,7 +490,7 @@ grpc::ServerUnaryReactor* ProbeBakeService::CancelJob(grpc::CallbackServerContex
   std::size_t others = 0;
   std::shared_ptr<Job> job;
   if (FindVisible(request->job_id(), *caller))
-    job = scheduler_.Cancel(request->job_id(), request->attachment(), &others);
+    job = scheduler_.Cancel(request->job_id(), request->attachment(), &others, caller->client);
   if (!job) {
     reactor->Finish(Status(StatusCode::NOT_FOUND,
                            "job_id: no job \"" + request->job_id().substr(0, 64) + "\""));

@@ -49,7 +49,7 @@ void Job::Post(v1::BakeEvent event, bool terminal, const grpc::Status& status) {
 
 void Job::Notify() {
   std::lock_guard lock(subscribers_mutex_);
-  for (auto& [id, callback] : subscribers_) callback();
+  for (auto& [id, subscriber] : subscribers_) subscriber.on_event();
 }
 
 void Job::PostQueued(std::uint32_t position) {
@@ -125,17 +125,22 @@ Clock::time_point Job::finished_at() const {
   return finished_at_;
 }
 
-std::uint64_t Job::Subscribe(std::function<void()> on_event) {
+std::uint64_t Job::Subscribe(std::function<void()> on_event, std::string client) {
   std::lock_guard lock(subscribers_mutex_);
   const std::uint64_t id = next_subscription_++;
-  subscribers_.emplace(id, std::move(on_event));
+  subscribers_.emplace(id, Subscriber{std::move(on_event), std::move(client)});
   return id;
 }
 
-std::size_t Job::SubscribersExcept(std::uint64_t except) {
+std::size_t Job::CallersOtherThan(std::uint64_t attachment, const std::string& client) {
   std::lock_guard lock(subscribers_mutex_);
-  return subscribers_.size() - subscribers_.count(except) +
-         static_cast<std::size_t>(std::max(0, pending_callers_.load()));
+  const std::size_t all =
+      subscribers_.size() + static_cast<std::size_t>(std::max(0, pending_callers_.load()));
+  const auto own = subscribers_.find(attachment);
+  bool mine = own != subscribers_.end() && own->second.client == client;
+  for (auto it = subscribers_.begin(); !mine && it != subscribers_.end(); ++it)
+    mine = it->second.client == client;
+  return all - (mine ? 1 : 0);
 }
 
 void Job::Unsubscribe(std::uint64_t subscription) {

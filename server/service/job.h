@@ -85,11 +85,13 @@ class Job {
 
   // `on_event` is called (from the posting thread) after every event. After Unsubscribe returns,
   // the callback is not running and will not be called again.
-  std::uint64_t Subscribe(std::function<void()> on_event);
+  // `client` is whose stream it is (service/auth.h).
+  std::uint64_t Subscribe(std::function<void()> on_event, std::string client = {});
   void Unsubscribe(std::uint64_t subscription);
-  // Callers of this job: its subscribed event streams, not counting `except` (a subscription
-  // id, or 0), and the submissions whose stream is not subscribed yet.
-  std::size_t SubscribersExcept(std::uint64_t except);
+  // Callers of this job other than `client`'s: its subscribed event streams and the submissions
+  // whose stream is not subscribed yet, less one stream of `client` - `attachment` if that is
+  // one of `client`'s streams, else any one of them. A client cannot pass for another's stream.
+  std::size_t CallersOtherThan(std::uint64_t attachment, const std::string& client);
   // A Bake submission joined this job (Scheduler::Submit); CallerSubscribed() once its event
   // stream has subscribed.
   void AddPendingCaller() { pending_callers_.fetch_add(1); }
@@ -130,7 +132,11 @@ class Job {
   std::set<std::string> owners_;
 
   std::mutex subscribers_mutex_;  // held while callbacks run
-  std::map<std::uint64_t, std::function<void()>> subscribers_;
+  struct Subscriber {
+    std::function<void()> on_event;
+    std::string client;
+  };
+  std::map<std::uint64_t, Subscriber> subscribers_;
   std::atomic<int> pending_callers_{0};
   std::uint64_t next_subscription_ = 1;
 };

@@ -178,7 +178,7 @@ void Scheduler::FailQueued(const std::shared_ptr<Job>& job, const grpc::Status& 
 }
 
 std::shared_ptr<Job> Scheduler::Cancel(const std::string& id, std::uint64_t attachment,
-                                       std::size_t* other_callers) {
+                                       std::size_t* other_callers, const std::string& client) {
   std::shared_ptr<Job> job;
   bool was_queued = false;
   std::vector<std::shared_ptr<Job>> queue;
@@ -188,10 +188,9 @@ std::shared_ptr<Job> Scheduler::Cancel(const std::string& id, std::uint64_t atta
     const auto it = jobs_.find(id);
     if (it == jobs_.end()) return nullptr;
     job = it->second;
-    // Without an attachment the request is taken to come from one of the streams (a plugin
-    // running `probebake cancel JOB` beside its own `probebake bake`).
-    const std::size_t streams = job->SubscribersExcept(attachment);
-    const std::size_t others = attachment != 0 ? streams : streams - std::min<std::size_t>(streams, 1);
+    // The caller's own stream (its attachment, or without one any stream of its client: a plugin
+    // running `probebake cancel JOB` beside its own `probebake bake`) does not count.
+    const std::size_t others = job->CallersOtherThan(attachment, client);
     if (others > 0 && !job->terminal()) {
       if (other_callers) *other_callers = others;
       return job;  // others still wait for this job

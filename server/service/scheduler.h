@@ -77,7 +77,8 @@ class Scheduler {
   // *other_callers (may be null) receives their number. The caller's stream is `attachment`, or
   // with 0 any one of the job's streams.
   std::shared_ptr<Job> Cancel(const std::string& id, std::uint64_t attachment = 0,
-                              std::size_t* other_callers = nullptr);
+                              std::size_t* other_callers = nullptr,
+                              const std::string& client = {});
 
   // Housekeeping, called periodically: fails queued jobs whose deadline passed, forgets finished
   // jobs past the retention time.

@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cstdlib>
 #include <fstream>
+#include <mutex>
 #include <thread>
 
 #include "harness.h"
@@ -179,6 +180,92 @@ TEST_F(AuthTest, TokensAndTlsKeepEachTeamsJobsItsOwn) {
   v1::JobStatus admin;
   EXPECT_TRUE(get_job(kTokenAdmin, &admin).ok());
   EXPECT_TRUE(fetch(kTokenAdmin).ok());
+  EXPECT_EQ(d.Stop(), 0);
+}
+
+// Naming a digest proves nothing: a client that has not uploaded a blob is not told it is there
+// and is not granted it until it has sent the bytes. And a client sharing another's job (an
+// identical request) cannot cancel it from under that client.
+TEST_F(AuthTest, NamingADigestGrantsNothingAndACoOwnerCannotCancelAnothersJob) {
+  Daemon d({"127.0.0.1:0"}, TlsFlags());
+  const std::string tcp = d.addresses()[0];
+  auto stub = v1::ProbeBake::NewStub(TlsChannel(tcp, pki_->ca));
+  TempDir work;
+  WriteLatLongProbe(work / "probe.exr", 64, 32);
+  const std::string probe = ReadFile(work / "probe.exr");
+  const auto upload = [&](const char* token, bool send_bytes, v1::UploadBlobResponse* response) {
+    grpc::ClientContext ctx;
+    ctx.AddMetadata("authorization", std::string("Bearer ") + token);
+    auto writer = stub->UploadBlob(&ctx, response);
+    v1::UploadBlobRequest r;
+    *r.mutable_digest() = DigestOf(probe);
+    if (send_bytes) r.set_data(probe);
+    writer->Write(r);
+    writer->WritesDone();
+    return writer->Finish();
+  };
+  v1::UploadBlobResponse a_response, b_response;
+  ASSERT_TRUE(upload(kTokenA, true, &a_response).ok());
+  const grpc::Status named = upload(kTokenB, false, &b_response);
+  EXPECT_FALSE(named.ok() && b_response.already_present()) << "a digest alone was accepted";
+  {
+    grpc::ClientContext ctx;
+    ctx.AddMetadata("authorization", std::string("Bearer ") + kTokenB);
+    v1::GetBlobRequest request;
+    *request.mutable_digest() = DigestOf(probe);
+    auto reader = stub->GetBlob(&ctx, request);
+    v1::BlobChunk chunk;
+    while (reader->Read(&chunk)) {
+    }
+    EXPECT_EQ(reader->Finish().error_code(), grpc::StatusCode::NOT_FOUND);
+  }
+  // With the bytes, B has the blob too, and an identical request joins A's running job.
+  ASSERT_TRUE(upload(kTokenB, true, &b_response).ok());
+  std::string job_id;
+  std::mutex mutex;
+  StreamOutcome a_stream;
+  std::thread a_bake([&] {
+    grpc::ClientContext ctx;
+    ctx.AddMetadata("authorization", std::string("Bearer ") + kTokenA);
+    auto reader = stub->Bake(&ctx, MakeRequest(probe, kSlowSpec));
+    v1::BakeEvent e;
+    while (reader->Read(&e)) {
+      std::lock_guard lock(mutex);
+      if (job_id.empty()) job_id = e.job_id();
+      a_stream.events.push_back(e);
+    }
+    a_stream.status = reader->Finish();
+  });
+  ASSERT_TRUE(WaitFor(
+      [&] {
+        std::lock_guard lock(mutex);
+        return !job_id.empty();
+      },
+      30s));
+  {
+    // B's identical request attaches to the job; B then leaves and asks for a cancel with no
+    // attachment (or with A's stream's id, 1): A still waits, so B is only detached.
+    grpc::ClientContext ctx;
+    ctx.AddMetadata("authorization", std::string("Bearer ") + kTokenB);
+    auto reader = stub->Bake(&ctx, MakeRequest(probe, kSlowSpec));
+    v1::BakeEvent e;
+    ASSERT_TRUE(reader->Read(&e));
+    EXPECT_EQ(e.job_id(), job_id);
+    ctx.TryCancel();
+    reader->Finish();
+  }
+  for (const std::uint64_t attachment : {std::uint64_t{0}, std::uint64_t{1}}) {
+    grpc::ClientContext ctx;
+    ctx.AddMetadata("authorization", std::string("Bearer ") + kTokenB);
+    v1::CancelJobRequest request;
+    request.set_job_id(job_id);
+    request.set_attachment(attachment);
+    v1::CancelJobResponse response;
+    ASSERT_TRUE(stub->CancelJob(&ctx, request, &response).ok());
+    EXPECT_TRUE(response.detached()) << "attachment " << attachment;
+  }
+  a_bake.join();
+  EXPECT_TRUE(a_stream.status.ok()) << a_stream.status.error_message();
   EXPECT_EQ(d.Stop(), 0);
 }
 
