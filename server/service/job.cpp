@@ -136,10 +136,16 @@ std::size_t Job::CallersOtherThan(std::uint64_t attachment, const std::string& c
   std::lock_guard lock(subscribers_mutex_);
   const std::size_t all =
       subscribers_.size() + static_cast<std::size_t>(std::max(0, pending_callers_.load()));
-  const auto own = subscribers_.find(attachment);
-  bool mine = own != subscribers_.end() && own->second.client == client;
-  for (auto it = subscribers_.begin(); !mine && it != subscribers_.end(); ++it)
-    mine = it->second.client == client;
+  bool mine = false;
+  if (attachment != 0) {
+    // The caller's stream, if it is still there and is the caller's (a gone stream leaves
+    // nothing to discount; another client's is not the caller's).
+    const auto own = subscribers_.find(attachment);
+    mine = own != subscribers_.end() && own->second.client == client;
+  } else {
+    for (auto it = subscribers_.begin(); !mine && it != subscribers_.end(); ++it)
+      mine = it->second.client == client;
+  }
   return all - (mine ? 1 : 0);
 }
 

@@ -88,9 +88,10 @@ class Job {
   // `client` is whose stream it is (service/auth.h).
   std::uint64_t Subscribe(std::function<void()> on_event, std::string client = {});
   void Unsubscribe(std::uint64_t subscription);
-  // Callers of this job other than `client`'s: its subscribed event streams and the submissions
-  // whose stream is not subscribed yet, less one stream of `client` - `attachment` if that is
-  // one of `client`'s streams, else any one of them. A client cannot pass for another's stream.
+  // Callers of this job other than the caller: its subscribed event streams and the submissions
+  // whose stream is not subscribed yet, less the caller's own stream - `attachment` if it is
+  // still subscribed and is `client`'s, or with attachment 0 any one stream of `client`. A client
+  // cannot pass for another's stream.
   std::size_t CallersOtherThan(std::uint64_t attachment, const std::string& client);
   // A Bake submission joined this job (Scheduler::Submit); CallerSubscribed() once its event
   // stream has subscribed.
