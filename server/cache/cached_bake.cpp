@@ -87,8 +87,10 @@ CachedBakeResult CachedBake::Run(CachedBakeRequest request, BakeEngine& engine,
   CachedBakeResult r;
   r.key = key;
   auto t0 = Clock::now();
-  AdmitBake(request.job, request.probe, request.limits, request.cost_limits,
-            context.opencl != nullptr, request.probe_name);
+  if (request.cost_limits) {
+    AdmitBake(request.job, request.probe, request.limits, *request.cost_limits,
+              context.opencl != nullptr, request.probe_name);
+  }
   // From here every parallel loop of the bake checks for cancellation between its chunks.
   const engine::InterruptScope interrupt(context.executor, control);
   engine::Job job = std::move(request.job);

@@ -50,7 +50,9 @@ struct CachedBakeRequest {
   std::vector<engine::ProbeFile> probe;  // one file or six faces in face order
   std::string probe_name;                // for messages
   engine::LoadLimits limits;
-  engine::CostLimits cost_limits;  // checked before the probe is decoded (AdmitBake)
+  // Checked before the probe is decoded (AdmitBake); nullopt: the caller admitted the job
+  // already (the daemon, on submission).
+  std::optional<engine::CostLimits> cost_limits = engine::CostLimits{};
   std::string key;        // the key computed on submission for KnownIdentity(), or empty
   bool use_cache = true;  // false: no lookup and no store in the result cache (blobs are kept)
 };

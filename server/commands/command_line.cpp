@@ -17,17 +17,22 @@ namespace probebake::commands {
 
 namespace {
 
+// The input and cost limits of every command that admits a bake (`bake`, `preview`, `validate`).
+void AddLimitFlags(CLI::App* cmd, engine::LoadLimits& limits, engine::CostLimits& cost) {
+  cmd->add_option("--max-file-bytes", limits.max_file_bytes, "Largest probe file");
+  cmd->add_option("--max-pixels", limits.max_pixels, "Largest probe in pixels");
+  cmd->add_option("--max-job-bytes", cost.max_job_bytes,
+                  "Largest estimated peak memory of the job in bytes (0 = no limit)");
+  cmd->add_option("--max-job-work-seconds", cost.max_job_work_seconds,
+                  "Largest estimated work of the job, in seconds of the reference machine "
+                  "(0 = no limit)");
+}
+
 // The options of an in-process bake, shared by `bake` and `preview`.
 void AddBakeOptions(CLI::App* cmd, BakeCommandOptions& o) {
   cmd->add_option("--out", o.out, "Output folder")->required();
   cmd->add_option("--threads", o.threads, "Worker threads (0 = all cores)");
-  cmd->add_option("--max-file-bytes", o.limits.max_file_bytes, "Largest probe file");
-  cmd->add_option("--max-pixels", o.limits.max_pixels, "Largest probe in pixels");
-  cmd->add_option("--max-job-bytes", o.cost_limits.max_job_bytes,
-                  "Largest estimated peak memory of the job in bytes (0 = no limit)");
-  cmd->add_option("--max-job-work-seconds", o.cost_limits.max_job_work_seconds,
-                  "Largest estimated work of the job, in seconds of the reference machine "
-                  "(0 = no limit)");
+  AddLimitFlags(cmd, o.limits, o.cost_limits);
   cmd->add_flag("--quiet", o.quiet, "No progress on stderr");
   cmd->add_option("--cl-platform", o.opencl.platform, "OpenCL platform (name part or index)");
   cmd->add_option("--cl-device", o.opencl.device, "OpenCL device (name part or index)");
@@ -110,13 +115,7 @@ Subcommand AddValidateCommand(CLI::App& app) {
   cmd->add_option("probe", o.probe, "Probe file or folder of six faces (optional)");
   cmd->add_option("--spec", o.spec, "Job spec (JSON)")->required();
   cmd->add_flag("--json", o.json, "A JSON report on stdout");
-  cmd->add_option("--max-file-bytes", o.limits.max_file_bytes, "Largest probe file");
-  cmd->add_option("--max-pixels", o.limits.max_pixels, "Largest probe in pixels");
-  cmd->add_option("--max-job-bytes", o.cost_limits.max_job_bytes,
-                  "Largest estimated peak memory of the job in bytes (0 = no limit)");
-  cmd->add_option("--max-job-work-seconds", o.cost_limits.max_job_work_seconds,
-                  "Largest estimated work of the job, in seconds of the reference machine "
-                  "(0 = no limit)");
+  AddLimitFlags(cmd, o.limits, o.cost_limits);
   cmd->add_flag("--no-opencl", o.no_opencl, "Estimate the cost of a bake without OpenCL");
   return {cmd, [options] { return RunValidateCommand(*options); }};
 }

@@ -317,8 +317,7 @@ int Serve(ServeConfig config, const std::string& version) {
     limits.max_pixels = config.max_pixels;
     service::ActivityClock activity;
     const engine::CostLimits cost_limits{config.max_job_bytes, config.max_job_work_seconds};
-    service::BakeJobRunner runner(*stores.blobs, limits, cost_limits, metrics, logger,
-                                  stores.results.get());
+    service::BakeJobRunner runner(*stores.blobs, limits, metrics, logger, stores.results.get());
     service::Scheduler scheduler(
         service::SchedulerOptions{config.max_queued_jobs, config.max_job_seconds,
                                   config.job_retention_seconds, config.max_jobs_per_client},

@@ -1,5 +1,7 @@
 #include "daemon/serve_config.h"
 
+#include "service/auth.h"
+
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <fstream>
@@ -204,6 +206,13 @@ void CheckConfig(const ServeConfig& c) {
                                   {"tls_client_ca_file", c.tls_client_ca_file},
                                   {"auth_tokens_file", c.auth_tokens_file}}) {
     if (!path.empty() && !std::ifstream(path)) Bad(s, key, "cannot read \"" + path + "\"");
+  }
+  if (!c.auth_tokens_file.empty()) {
+    try {
+      service::TokenTable tokens(c.auth_tokens_file);  // a malformed line is an error here
+    } catch (const std::runtime_error& e) {
+      Bad(s, "auth_tokens_file", e.what());
+    }
   }
   if (c.redis_max_blob_bytes < 0) Bad(s, "redis_max_blob_bytes", "must not be negative");
   if (c.redis_queue < 1 || c.redis_queue > 100000) {

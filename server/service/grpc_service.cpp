@@ -306,12 +306,8 @@ grpc::ServerUnaryReactor* ProbeBakeService::FindMissingBlobs(
     v1::FindMissingBlobsResponse* response) {
   activity_.Touch();
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  Status denied;
-  const std::optional<Caller> caller = Authenticate(*context, tokens_, &denied);
-  if (!caller) {
-    reactor->Finish(denied);
-    return reactor;
-  }
+  const std::optional<Caller> caller = UnaryCaller(*context, reactor);
+  if (!caller) return reactor;
   if (request->digests_size() > kMaxFindMissing) {
     reactor->Finish(Status(StatusCode::INVALID_ARGUMENT,
                            "digests: " + std::to_string(request->digests_size()) +
@@ -355,6 +351,14 @@ grpc::ServerReadReactor<v1::UploadBlobRequest>* ProbeBakeService::UploadBlob(
 }
 
 int ProbeBakeService::ExpireIdleUploads() { return uploads_.ExpireIdle(); }
+
+std::optional<Caller> ProbeBakeService::UnaryCaller(const grpc::CallbackServerContext& context,
+                                                    grpc::ServerUnaryReactor* reactor) {
+  Status denied;
+  std::optional<Caller> caller = Authenticate(context, tokens_, &denied);
+  if (!caller) reactor->Finish(denied);
+  return caller;
+}
 
 std::shared_ptr<Job> ProbeBakeService::FindVisible(const std::string& id, const Caller& caller) {
   std::shared_ptr<Job> job = scheduler_.Find(id);
@@ -481,12 +485,8 @@ grpc::ServerUnaryReactor* ProbeBakeService::CancelJob(grpc::CallbackServerContex
                                                       v1::CancelJobResponse* response) {
   activity_.Touch();
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  Status denied;
-  const std::optional<Caller> caller = Authenticate(*context, tokens_, &denied);
-  if (!caller) {
-    reactor->Finish(denied);
-    return reactor;
-  }
+  const std::optional<Caller> caller = UnaryCaller(*context, reactor);
+  if (!caller) return reactor;
   std::size_t others = 0;
   std::shared_ptr<Job> job;
   if (FindVisible(request->job_id(), *caller))
@@ -514,12 +514,8 @@ grpc::ServerUnaryReactor* ProbeBakeService::GetJob(grpc::CallbackServerContext* 
                                                    v1::JobStatus* response) {
   activity_.Touch();
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-  Status denied;
-  const std::optional<Caller> caller = Authenticate(*context, tokens_, &denied);
-  if (!caller) {
-    reactor->Finish(denied);
-    return reactor;
-  }
+  const std::optional<Caller> caller = UnaryCaller(*context, reactor);
+  if (!caller) return reactor;
   std::shared_ptr<Job> job = FindVisible(request->job_id(), *caller);
   if (!job) {
     reactor->Finish(Status(StatusCode::NOT_FOUND,
@@ -539,12 +535,8 @@ grpc::ServerUnaryReactor* ProbeBakeService::ServerInfo(grpc::CallbackServerConte
                                                        const v1::ServerInfoRequest*,
                                                        v1::ServerInfoResponse* response) {
   activity_.Touch();
-  Status denied;
-  if (!Authenticate(*context, tokens_, &denied)) {
-    grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
-    reactor->Finish(denied);
-    return reactor;
-  }
+  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
+  if (!UnaryCaller(*context, reactor)) return reactor;
   response->set_version(info_.version);
   response->set_engine_version(info_.engine_version);
   response->set_kernel_digest(info_.kernel_digest);
@@ -563,7 +555,6 @@ grpc::ServerUnaryReactor* ProbeBakeService::ServerInfo(grpc::CallbackServerConte
   response->set_queued_jobs(static_cast<std::uint32_t>(scheduler_.queued()));
   response->set_running_jobs(static_cast<std::uint32_t>(scheduler_.running()));
   response->set_accepting_jobs(scheduler_.accepting());
-  grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   reactor->Finish(Status::OK);
   return reactor;
 }

@@ -77,6 +77,10 @@ class ProbeBakeService final : public v1::ProbeBake::CallbackService {
 
  private:
   grpc::Status PrepareJob(const v1::BakeRequest& request, const Caller& caller, JobInput* input);
+  // The caller of a unary call (auth.h); when it is refused, `reactor` is finished with the
+  // refusal and nullopt returned.
+  std::optional<Caller> UnaryCaller(const grpc::CallbackServerContext& context,
+                                    grpc::ServerUnaryReactor* reactor);
   // The job if `caller` may see it (auth.h), else nullptr (as for an unknown id).
   std::shared_ptr<Job> FindVisible(const std::string& id, const Caller& caller);
 

@@ -34,10 +34,8 @@ void ServiceJobControl::Check() {
 }
 
 BakeJobRunner::BakeJobRunner(cache::BlobStore& store, engine::LoadLimits limits,
-                             engine::CostLimits cost_limits, ServiceMetrics& metrics,
-                             Logger& logger, cache::ResultCache* results)
+                             ServiceMetrics& metrics, Logger& logger, cache::ResultCache* results)
     : limits_(limits),
-      cost_limits_(cost_limits),
       metrics_(metrics),
       logger_(logger),
       // The outputs go to the store clients fetch from even when the result cache refuses them.
@@ -67,7 +65,7 @@ void BakeJobRunner::Run(Job& job, engine::EngineContext& context) {
     request.probe = job.input().files;
     request.probe_name = job.input().probe_name;
     request.limits = limits_;
-    request.cost_limits = cost_limits_;
+    request.cost_limits = std::nullopt;  // admitted on submission (ProbeBakeService::PrepareJob)
     request.key = job.input().key;
     request.use_cache = !job.input().skip_cache;
     job.PostStarted(static_cast<std::uint32_t>(engine::StageCount(request.job)));

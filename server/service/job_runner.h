@@ -34,13 +34,12 @@ class BakeJobRunner final : public JobRunner {
   // `results` (may be null: no result cache) is consulted before every bake: a job whose key
   // is there is answered from it without baking, and a successful bake is stored in it. Every
   // baked output is put in `store` (the store clients fetch from; with a result cache, its blobs).
-  BakeJobRunner(cache::BlobStore& store, engine::LoadLimits limits, engine::CostLimits cost_limits,
-                ServiceMetrics& metrics, Logger& logger, cache::ResultCache* results = nullptr);
+  BakeJobRunner(cache::BlobStore& store, engine::LoadLimits limits, ServiceMetrics& metrics,
+                Logger& logger, cache::ResultCache* results = nullptr);
   void Run(Job& job, engine::EngineContext& context) override;
 
  private:
   const engine::LoadLimits limits_;
-  const engine::CostLimits cost_limits_;
   ServiceMetrics& metrics_;
   Logger& logger_;
   cache::CachedBake bake_;

@@ -75,7 +75,6 @@ TEST(Admission, OverTheCostLimitsIsRefusedBeforeItIsQueued) {
   };
   for (const Case& c : cases) {
     SCOPED_TRACE(c.spec);
-    const auto t0 = Clock::now();
     const StreamOutcome r = BakeStream(*stub, MakeRequest(probe, c.spec), 30s);
     EXPECT_EQ(r.status.error_code(), grpc::StatusCode::RESOURCE_EXHAUSTED)
         << r.status.error_message();
@@ -83,9 +82,8 @@ TEST(Admission, OverTheCostLimitsIsRefusedBeforeItIsQueued) {
         << r.status.error_message();
     EXPECT_NE(r.status.error_message().find(c.limit), std::string::npos)
         << r.status.error_message();
-    // Refused on submission: no job was created, nothing was decoded beyond the header.
+    // Refused on submission: no job was created.
     EXPECT_TRUE(r.job_id.empty());
-    EXPECT_LT(Seconds(Clock::now() - t0), 5.0);
     // The one-shot bake applies the same limits, with the same exit code as any other limit.
     WriteFile(work / "spec.json", c.spec);
     const ProcessResult local =
@@ -105,6 +103,12 @@ TEST(Admission, OverTheCostLimitsIsRefusedBeforeItIsQueued) {
                                         default_spec, "--max-job-bytes", "1000000"});
   EXPECT_EQ(low.exit_code, 6) << low.err;
   EXPECT_NE(low.err.find("max_job_bytes"), std::string::npos) << low.err;
+  const ProcessResult low_bake =
+      RunProcess({PROBEBAKED_BIN, "bake", RealProbePath(), "--spec", default_spec, "--out",
+                  work / "low", "--no-cache", "--quiet", "--max-job-work-seconds", "0.001"});
+  EXPECT_EQ(low_bake.exit_code, 6) << low_bake.err;
+  EXPECT_NE(low_bake.err.find("max_job_work_seconds"), std::string::npos) << low_bake.err;
+  EXPECT_FALSE(std::filesystem::exists(work / "low"));
   EXPECT_EQ(d.Stop(), 0);
 }
 

@@ -269,6 +269,66 @@ TEST_F(AuthTest, NamingADigestGrantsNothingAndACoOwnerCannotCancelAnothersJob) {
   EXPECT_EQ(d.Stop(), 0);
 }
 
+// A token file or TLS configuration the daemon cannot use stops it at start (exit 2), naming the
+// key and the line, instead of serving with fewer tokens than the operator wrote.
+TEST_F(AuthTest, BadTokenFilesAndTlsSettingsAreConfigErrors) {
+  const struct {
+    const char* text;
+    const char* message;
+  } cases[] = {
+      {"lighting short\n", "tokens.bad:1: the token is shorter than 16 characters"},
+      {"# ok\nlocal local-token-0123456789abc\n", "tokens.bad:2: the client name \"local\" is reserved"},
+      {"ops ops-token-0123456789abcdef0 root\n", "tokens.bad:1: unknown role \"root\""},
+      {"a same-token-0123456789abcdef\nb same-token-0123456789abcdef\n",
+       "tokens.bad:2: the token is given twice"},
+      {"lighting\n", "tokens.bad:1: expected \"<client> <token> [admin]\""},
+  };
+  for (const auto& c : cases) {
+    WriteFile(certs_ / "tokens.bad", c.text);
+    const ProcessResult r = RunProcess({PROBEBAKED_BIN, "serve", "--listen", "127.0.0.1:0",
+                                        "--auth-tokens-file", certs_ / "tokens.bad"},
+                                       {}, std::chrono::seconds(20));
+    EXPECT_EQ(r.exit_code, 2) << c.text << r.err;
+    EXPECT_NE(r.err.find("auth_tokens_file"), std::string::npos) << r.err;
+    EXPECT_NE(r.err.find(c.message), std::string::npos) << r.err;
+  }
+  const ProcessResult no_key = RunProcess(
+      {PROBEBAKED_BIN, "serve", "--listen", "127.0.0.1:0", "--tls-cert-file", server_.first},
+      {}, std::chrono::seconds(20));
+  EXPECT_EQ(no_key.exit_code, 2) << no_key.err;
+  EXPECT_NE(no_key.err.find("tls_key_file"), std::string::npos) << no_key.err;
+  const ProcessResult ca_alone = RunProcess(
+      {PROBEBAKED_BIN, "serve", "--listen", "127.0.0.1:0", "--tls-client-ca-file", pki_->ca},
+      {}, std::chrono::seconds(20));
+  EXPECT_EQ(ca_alone.exit_code, 2) << ca_alone.err;
+  EXPECT_NE(ca_alone.err.find("tls_client_ca_file"), std::string::npos) << ca_alone.err;
+}
+
+// The CLI's client config file supplies the server, the token and the CA when neither flags nor
+// the environment do; an unknown key in it is an error naming the file and the key.
+TEST_F(AuthTest, ClientConfigFileSuppliesServerTokenAndCa) {
+  Daemon d({"127.0.0.1:0"}, TlsFlags());
+  WriteFile(certs_ / "client.json", nlohmann::json{{"server", d.addresses()[0]},
+                                                   {"token", kTokenA},
+                                                   {"ca", pki_->ca}}
+                                        .dump());
+  const EnvChanges env = {{"PROBEBAKE_CONFIG", certs_ / "client.json"},
+                          {"PROBEBAKE_TOKEN", std::nullopt},
+                          {"PROBEBAKE_SERVER", std::nullopt},
+                          {"PROBEBAKE_CA", std::nullopt}};
+  const ProcessResult info = RunProcess({PROBEBAKE_BIN, "info"}, env);
+  EXPECT_EQ(info.exit_code, 0) << info.err;
+  // A flag wins over the file: a wrong token on the command line is refused.
+  const ProcessResult flag =
+      RunProcess({PROBEBAKE_BIN, "info", "--token", "not-a-known-token-at-all"}, env);
+  EXPECT_EQ(flag.exit_code, 9) << flag.err;
+  WriteFile(certs_ / "client.json", R"({"server": "127.0.0.1:1", "tokne": "x"})");
+  const ProcessResult typo = RunProcess({PROBEBAKE_BIN, "info"}, env);
+  EXPECT_NE(typo.exit_code, 0);
+  EXPECT_NE(typo.err.find("tokne: unknown key"), std::string::npos) << typo.err;
+  EXPECT_EQ(d.Stop(), 0);
+}
+
 TEST_F(AuthTest, MutualTlsNeedsAClientCertificateFromTheCa) {
   const auto client = pki_->Issue("artist", false);
   TempDir other_dir;

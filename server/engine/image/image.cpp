@@ -153,11 +153,12 @@ ExrHeaderScan ScanExrHeader(std::span<const std::byte> bytes) {
 namespace {
 
 // An OpenImageIO reader opened on `bytes` with its header read into `spec`, after the format,
-// file size and header size checks.
+// file size and header checks. `walk_file`: OpenEXR's file checker walks the whole file first
+// (before pixels are decoded); a header read needs only the bounded header scan.
 std::unique_ptr<OIIO::ImageInput> OpenImage(std::span<const std::byte> bytes,
                                             const LoadLimits& limits, const std::string& name,
                                             OIIO::Filesystem::IOMemReader& proxy,
-                                            OIIO::ImageSpec& spec) {
+                                            OIIO::ImageSpec& spec, bool walk_file) {
   ConfigureOiioOnce();
   if (static_cast<std::int64_t>(bytes.size()) > limits.max_file_bytes) {
     throw EngineError(ErrorCode::kLimitExceeded, name + ": " + std::to_string(bytes.size()) +
@@ -183,7 +184,7 @@ std::unique_ptr<OIIO::ImageInput> OpenImage(std::span<const std::byte> bytes,
     }
     // The OSS-Fuzz entry point of OpenEXR: walks the whole file with memory and time limits, so
     // corrupt or hostile headers are refused before the real decoder sees them.
-    if (Imf::checkOpenEXRFile(reinterpret_cast<const char*>(bytes.data()), bytes.size(),
+    if (walk_file && Imf::checkOpenEXRFile(reinterpret_cast<const char*>(bytes.data()), bytes.size(),
                               /*reduceMemory=*/true, /*reduceTime=*/true)) {
       throw EngineError(ErrorCode::kMalformedInput,
                         name + ": OpenEXR file is corrupt, truncated or too large to decode");
@@ -211,7 +212,7 @@ ImageHeader ReadImageHeader(std::span<const std::byte> bytes, const LoadLimits& 
                             const std::string& name) {
   OIIO::Filesystem::IOMemReader proxy(const_cast<std::byte*>(bytes.data()), bytes.size());
   OIIO::ImageSpec spec;
-  auto in = OpenImage(bytes, limits, name, proxy, spec);
+  auto in = OpenImage(bytes, limits, name, proxy, spec, /*walk_file=*/false);
   in->close();
   return ImageHeader{spec.width, spec.height, spec.nchannels};
 }
@@ -220,7 +221,7 @@ Image DecodeImage(std::span<const std::byte> bytes, const LoadLimits& limits,
                   const std::string& name) {
   OIIO::Filesystem::IOMemReader proxy(const_cast<std::byte*>(bytes.data()), bytes.size());
   OIIO::ImageSpec spec;
-  auto in = OpenImage(bytes, limits, name, proxy, spec);
+  auto in = OpenImage(bytes, limits, name, proxy, spec, /*walk_file=*/true);
   const int w = spec.width, h = spec.height, nc = spec.nchannels;
   // Pick R, G, B by name when present, else the first three (grey for 1-2 channels).
   int ch[3] = {0, std::min(1, nc - 1), std::min(2, nc - 1)};

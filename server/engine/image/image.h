@@ -49,7 +49,8 @@ Image DecodeImage(std::span<const std::byte> bytes, const LoadLimits& limits,
 
 // The size and channel count a file's header declares, read without decoding any pixel (the
 // admission of a bake estimates its cost from it). The same format, size and limit checks as
-// DecodeImage, so a header it accepts is one DecodeImage does not refuse for its size.
+// DecodeImage, so a header it accepts is one DecodeImage does not refuse for its size; OpenEXR's
+// walk of the whole file is left to the decode.
 // Throws EngineError: kUnsupportedFormat, kMalformedInput, kLimitExceeded.
 struct ImageHeader {
   int width = 0;

@@ -80,17 +80,11 @@ class Estimate {
       const std::string field = prefix + "irradiance.size";
       const double out = CubeTexels(job.irradiance->size);
       Output(field, out);
-      switch (job.irradiance->profile) {
-        case Profile::kHierarchical:
-          Transient(field, kCosineGatherBaseBytes + out * kCosineGatherBytesPerTexel);
-          Add(field, 0.0, kIrradianceGatherBaseSeconds + out * kIrradianceGatherSecondsPerTexel);
-          break;
-        case Profile::kBruteForce:
-          Add(field, 0.0, out * source / kBruteForcePairsPerSecond);
-          break;
-        default:
-          Add(field, 0.0, out * source / kReferencePairsPerSecond);
-          break;
+      if (job.irradiance->profile == Profile::kHierarchical) {
+        Transient(field, kCosineGatherBaseBytes + out * kCosineGatherBytesPerTexel);
+        Add(field, 0.0, kIrradianceGatherBaseSeconds + out * kIrradianceGatherSecondsPerTexel);
+      } else {
+        AddPairs(field, job.irradiance->profile, out, source);
       }
     }
     if (job.sh) {
@@ -117,11 +111,8 @@ class Estimate {
           case Profile::kGaussian:
             Add(field, 0.0, source * kBoxSecondsPerTexel);
             break;
-          case Profile::kBruteForce:
-            Add(field, 0.0, out * source / kBruteForcePairsPerSecond);
-            break;
           default:
-            Add(field, 0.0, out * source / kReferencePairsPerSecond);
+            AddPairs(field, job.specular->profile, out, source);
             break;
         }
       }
@@ -169,6 +160,14 @@ class Estimate {
   }
 
  private:
+  // The brute-force profiles: every output texel times every source texel, on OpenCL in float32
+  // (brute_force) or on the CPU in float64 (reference).
+  void AddPairs(const std::string& field, Profile profile, double out, double source) {
+    const double rate =
+        profile == Profile::kBruteForce ? kBruteForcePairsPerSecond : kReferencePairsPerSecond;
+    Add(field, 0.0, out * source / rate);
+  }
+
   void Output(const std::string& field, double texels) {
     output_texels_ += texels;
     Add(field, texels * kOutputBytesPerTexel, texels * kCubeBytesPerTexel / kEncodeBytesPerSecond);
