@@ -18,4 +18,20 @@ if(SERVICE_PROTO)
     PLUGIN "protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>"
     IMPORT_DIRS ${CMAKE_CURRENT_SOURCE_DIR} PROTOC_OUT_DIR ${GEN_DIR})
 endif()
+# probebake_health_proto: the client of the standard grpc.health.v1 service (Debian's grpc-proto),
+# for `probebaked health` and the tests. APPEND_PATH: compiled from its own folder (CMake 3.25's
+# protobuf_generate only handles files under the current source folder otherwise), so the headers
+# are "health.pb.h" and "health.grpc.pb.h".
+set(HEALTH_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen_health)
+file(MAKE_DIRECTORY ${HEALTH_GEN_DIR})
+add_library(probebake_health_proto STATIC /usr/share/grpc-proto/grpc/health/v1/health.proto)
+target_link_libraries(probebake_health_proto PUBLIC protobuf::libprotobuf gRPC::grpc++)
+target_include_directories(probebake_health_proto PUBLIC ${HEALTH_GEN_DIR})
+protobuf_generate(TARGET probebake_health_proto LANGUAGE cpp APPEND_PATH
+  PROTOC_OUT_DIR ${HEALTH_GEN_DIR})
+protobuf_generate(TARGET probebake_health_proto LANGUAGE grpc APPEND_PATH
+  GENERATE_EXTENSIONS .grpc.pb.h .grpc.pb.cc
+  PLUGIN "protoc-gen-grpc=$<TARGET_FILE:gRPC::grpc_cpp_plugin>"
+  PROTOC_OUT_DIR ${HEALTH_GEN_DIR})
+
 add_subdirectory(contract)

@@ -50,11 +50,12 @@ target_link_libraries(probebake_service PUBLIC
 
 # probebake_daemon: `probebaked serve`, its config, its process pieces (signals, socket lock, ready
 # file) and its lifecycle (daemon/serve.h).
-add_library(probebake_daemon STATIC daemon/process.cpp daemon/serve.cpp daemon/serve_config.cpp)
+add_library(probebake_daemon STATIC daemon/health.cpp daemon/process.cpp daemon/serve.cpp
+  daemon/serve_config.cpp)
 target_include_directories(probebake_daemon PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(probebake_daemon PRIVATE ${PROBEBAKE_WARNINGS})
 target_link_libraries(probebake_daemon PUBLIC probebake_service
-  PRIVATE gRPC::grpc++_reflection prometheus-cpp::pull CLI11::CLI11)
+  PRIVATE probebake_health_proto gRPC::grpc++_reflection prometheus-cpp::pull CLI11::CLI11)
 
 add_executable(probebaked main.cpp)
 target_compile_options(probebaked PRIVATE ${PROBEBAKE_WARNINGS})

@@ -7,6 +7,7 @@
 #include <vector>
 
 #include "commands/command_line.h"
+#include "daemon/health.h"
 #include "daemon/serve.h"
 #include "service/exit_codes.h"
 
@@ -21,7 +22,8 @@ int main(int argc, char** argv) {
   const std::vector<commands::Subcommand> subcommands = {
       commands::AddBakeCommand(app),  commands::AddPreviewCommand(app),
       commands::AddCacheCommand(app), commands::AddValidateCommand(app),
-      commands::AddPlanCommand(app),  daemon::AddServeCommand(app, PROBEBAKE_VERSION)};
+      commands::AddPlanCommand(app),  daemon::AddServeCommand(app, PROBEBAKE_VERSION),
+      daemon::AddHealthCommand(app)};
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {

@@ -7,7 +7,10 @@
 #include <filesystem>
 #include <fstream>
 #include <nlohmann/json.hpp>
+#include <mutex>
 #include <set>
+#include <thread>
+#include <vector>
 #include <sstream>
 
 #include "contract/batch_file.h"
@@ -34,7 +37,7 @@ void Emit(bool json, const nlohmann::json& e) {
 }  // namespace
 
 int RunBatch(const CommonOptions& common, const std::string& batch_path, const BakeOptions& each,
-             InterruptWatcher& interrupt) {
+             int jobs, InterruptWatcher& interrupt) {
   const std::string& out = each.out;
   contract::LoadedBatch batch;
   try {
@@ -51,40 +54,75 @@ int RunBatch(const CommonOptions& common, const std::string& batch_path, const B
     return contract::kExitIo;
   }
 
+  // Probes bake `jobs` at a time, each on its own channel and session (behind a balancer, on
+  // whichever daemon its session reaches); the report keeps the batch file's order. With more
+  // than one at a time, each bake's own events are not shown (only the probe_* events).
+  const std::size_t count = batch.probes.size();
+  std::vector<nlohmann::json> results(count);
+  std::vector<BakeOutcome> outcomes(count);
+  std::vector<bool> ran(count, false);
+  CommonOptions one = common;
+  if (jobs > 1) {
+    one.json = false;
+    one.quiet = true;
+  }
+  std::mutex mutex;  // guards next, the emitted lines and the stderr lines
+  std::size_t next = 0;
+  const auto worker = [&] {
+    for (;;) {
+      std::size_t i = 0;
+      {
+        std::lock_guard lock(mutex);
+        if (next >= count || interrupt.interrupted()) return;
+        i = next++;
+        const contract::BatchProbeEntry& p = batch.probes[i];
+        Emit(common.json, {{"event", "probe_started"}, {"probe", p.name}});
+        if (!common.json && !common.quiet) std::fprintf(stderr, "probebake: [%s]\n", p.name.c_str());
+      }
+      const contract::BatchProbeEntry& p = batch.probes[i];
+      BakeOptions bake = each;
+      bake.probe = p.file;
+      bake.out = (fs::path(out) / p.name).string();
+      const BakeOutcome o = BakeWithSpec(one, bake, spec, interrupt);
+      std::lock_guard lock(mutex);
+      outcomes[i] = o;
+      ran[i] = true;
+      if (o.exit_code == contract::kExitOk) {
+        Emit(common.json,
+             {{"event", "probe_done"}, {"probe", p.name}, {"key", o.key}, {"cache_hit", o.cache_hit}});
+      } else {
+        Emit(common.json, {{"event", "probe_failed"},
+                           {"probe", p.name},
+                           {"code", o.code_name},
+                           {"message", o.message}});
+      }
+    }
+  };
+  std::vector<std::thread> threads;
+  for (int t = 1; t < jobs && static_cast<std::size_t>(t) < count; ++t) threads.emplace_back(worker);
+  worker();
+  for (std::thread& t : threads) t.join();
+
   nlohmann::json probes = nlohmann::json::array();
   int ok = 0, failed = 0, first_failure = contract::kExitOk;
-  for (const contract::BatchProbeEntry& p : batch.probes) {
+  for (std::size_t i = 0; i < count; ++i) {
+    const contract::BatchProbeEntry& p = batch.probes[i];
     nlohmann::json r = {{"name", p.name}, {"file", p.file}};
     r.update(p.placement);
-    if (interrupt.interrupted()) {
+    const BakeOutcome& o = outcomes[i];
+    if (!ran[i]) {
       r["status"] = "skipped";
-      probes.push_back(r);
-      continue;
-    }
-    Emit(common.json, {{"event", "probe_started"}, {"probe", p.name}});
-    if (!common.json && !common.quiet) std::fprintf(stderr, "probebake: [%s]\n", p.name.c_str());
-    BakeOptions bake = each;
-    bake.probe = p.file;
-    bake.out = (fs::path(out) / p.name).string();
-    const BakeOutcome o = BakeWithSpec(common, bake, spec, interrupt);
-    if (o.exit_code == contract::kExitOk) {
+    } else if (o.exit_code == contract::kExitOk) {
       ++ok;
       r["status"] = "ok";
       r["key"] = o.key;
       r["cache_hit"] = o.cache_hit;
       r["manifest"] = p.name + "/manifest.json";
-      Emit(
-          common.json,
-          {{"event", "probe_done"}, {"probe", p.name}, {"key", o.key}, {"cache_hit", o.cache_hit}});
     } else {
       ++failed;
       if (first_failure == contract::kExitOk) first_failure = o.exit_code;
       r["status"] = "failed";
       r["error"] = {{"code", o.code_name}, {"message", o.message}, {"exit_code", o.exit_code}};
-      Emit(common.json, {{"event", "probe_failed"},
-                         {"probe", p.name},
-                         {"code", o.code_name},
-                         {"message", o.message}});
     }
     probes.push_back(r);
   }

@@ -7,6 +7,7 @@
 #include "contract/output_folder.h"
 #include "contract/protocol.h"
 #include "contract/sha256.h"
+#include "cli/connection.h"
 
 namespace probebake::cli {
 
@@ -24,6 +25,7 @@ LocalBlob ReadLocalBlob(const std::string& path) {
 
 grpc::Status UploadBlob(v1::ProbeBake::Stub& stub, const LocalBlob& blob) {
   grpc::ClientContext context;
+  AddSessionMetadata(context);
   v1::UploadBlobResponse response;
   auto writer = stub.UploadBlob(&context, &response);
   std::size_t offset = 0;
@@ -48,6 +50,7 @@ grpc::Status UploadMissing(v1::ProbeBake::Stub& stub, const std::vector<const Lo
   for (const LocalBlob* b : blobs) *request.add_digests() = b->digest;
   v1::FindMissingBlobsResponse response;
   grpc::ClientContext context;
+  AddSessionMetadata(context);
   context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(30));
   if (grpc::Status s = stub.FindMissingBlobs(&context, request, &response); !s.ok()) return s;
   for (const v1::Digest& missing : response.missing_digests()) {
@@ -65,6 +68,7 @@ grpc::Status UploadMissing(v1::ProbeBake::Stub& stub, const std::vector<const Lo
 grpc::Status DownloadBlob(v1::ProbeBake::Stub& stub, const v1::Digest& digest,
                           const std::string& path) {
   grpc::ClientContext context;
+  AddSessionMetadata(context);
   v1::GetBlobRequest request;
   *request.mutable_digest() = digest;
   auto reader = stub.GetBlob(&context, request);

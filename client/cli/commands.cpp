@@ -6,6 +6,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <algorithm>
 #include <optional>
 #include <sstream>
 #include <thread>
@@ -70,19 +71,31 @@ bool SafeOutputName(const std::string& name) {
          name.find('\0') == std::string::npos && name.front() != '.';
 }
 
-// Downloads every output of `done` into `out`, published atomically.
-int WriteOutputs(v1::ProbeBake::Stub& stub, const v1::Done& done, const std::string& out) {
+// What writing a job's outputs came to: the exit code, and for a failed download its status (a
+// download from a daemon that went away is retried like the bake).
+struct WriteResult {
+  int exit_code = contract::kExitOk;
+  grpc::Status status;       // the download's failure, if that was it
+  std::string io_error;      // a local I/O failure's message
+};
+
+// Downloads every output of `done` into `out`, published atomically. Reports nothing.
+WriteResult WriteOutputs(v1::ProbeBake::Stub& stub, const v1::Done& done, const std::string& out) {
+  WriteResult w;
   bool has_manifest = false;
   for (const v1::OutputFile& f : done.outputs()) {
     if (!SafeOutputName(f.path())) {
-      return Report(grpc::Status(grpc::StatusCode::INTERNAL,
-                                 "the server named an output \"" + f.path() + "\"; refusing it"));
+      w.status = grpc::Status(grpc::StatusCode::INTERNAL,
+                              "the server named an output \"" + f.path() + "\"; refusing it");
+      w.exit_code = contract::ExitCodeForStatus(w.status.error_code());
+      return w;
     }
     has_manifest = has_manifest || f.path() == "manifest.json";
   }
   if (!has_manifest) {
-    return Report(
-        grpc::Status(grpc::StatusCode::INTERNAL, "the server's outputs have no manifest.json"));
+    w.status = grpc::Status(grpc::StatusCode::INTERNAL, "the server's outputs have no manifest.json");
+    w.exit_code = contract::ExitCodeForStatus(w.status.error_code());
+    return w;
   }
   try {
     contract::PublishOutputFolder(out, [&](const std::string& tmp) {
@@ -92,15 +105,25 @@ int WriteOutputs(v1::ProbeBake::Stub& stub, const v1::Done& done, const std::str
       }
     });
   } catch (const StatusError& e) {
-    return Report(e.status());
+    w.status = e.status();
+    w.exit_code = contract::ExitCodeForStatus(w.status.error_code());
   } catch (const contract::OutputFolderError& e) {
-    std::fprintf(stderr, "probebake: error [io]: %s\n", e.what());
-    return contract::kExitIo;
+    w.io_error = e.what();
+    w.exit_code = contract::kExitIo;
   } catch (const IoError& e) {
-    std::fprintf(stderr, "probebake: error [io]: %s\n", e.what());
+    w.io_error = e.what();
+    w.exit_code = contract::kExitIo;
+  }
+  return w;
+}
+
+int ReportWrite(const WriteResult& w) {
+  if (!w.io_error.empty()) {
+    std::fprintf(stderr, "probebake: error [io]: %s\n", w.io_error.c_str());
     return contract::kExitIo;
   }
-  return contract::kExitOk;
+  if (!w.status.ok()) return Report(w.status);
+  return w.exit_code;
 }
 
 std::optional<std::chrono::system_clock::time_point> Deadline(double seconds) {
@@ -115,6 +138,7 @@ void Watch(v1::ProbeBake::Stub& stub, StreamResult& r, EventPrinter& printer,
            std::optional<std::chrono::system_clock::time_point> deadline,
            InterruptWatcher& interrupt) {
   grpc::ClientContext context;
+  AddSessionMetadata(context);
   if (deadline) context.set_deadline(*deadline);
   interrupt.Arm([&context] { context.TryCancel(); });
   v1::WatchJobRequest request;
@@ -147,6 +171,7 @@ void ReattachIfLost(v1::ProbeBake::Stub& stub, StreamResult& r, EventPrinter& pr
 int CancelAfterInterrupt(v1::ProbeBake::Stub& stub, const StreamResult& r) {
   if (!r.job_id.empty() && !r.done && !r.failed) {
     grpc::ClientContext context;
+    AddSessionMetadata(context);
     context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(5));
     v1::CancelJobRequest request;
     request.set_job_id(r.job_id);
@@ -191,12 +216,14 @@ BakeOutcome Failed(const grpc::Status& s) {
 
 // The end of every bake and fetch: the outputs of a finished stream downloaded into `out` and the
 // manifest's warnings printed, or the failure reported.
-BakeOutcome Finish(v1::ProbeBake::Stub& stub, const StreamResult& r, const std::string& out) {
+BakeOutcome Finish(v1::ProbeBake::Stub& stub, const StreamResult& r, const std::string& out,
+                   const WriteResult* written = nullptr) {
   if (r.done && r.status.ok()) {
     BakeOutcome outcome;
     outcome.key = r.done->key();
     outcome.cache_hit = r.done->cache_hit();
-    outcome.exit_code = WriteOutputs(stub, *r.done, out);
+    const WriteResult w = written ? *written : WriteOutputs(stub, *r.done, out);
+    outcome.exit_code = ReportWrite(w);
     if (outcome.exit_code == contract::kExitOk) {
       PrintManifestWarnings(r.done->manifest_json());
     } else {
@@ -213,6 +240,58 @@ BakeOutcome Finish(v1::ProbeBake::Stub& stub, const StreamResult& r, const std::
   }
   return Failed(r.status);
 }
+
+// Why a bake attempt is worth running again, if it is: the daemon it reached went away or did
+// not keep the job (killed, draining, restarting). The bake is idempotent by its key, so it runs
+// again in a new session, which a balancer most likely sends to another daemon.
+struct Retry {
+  std::string reason;
+  // The daemon refused or handed back the job before baking it (draining): nothing was lost, and
+  // the next session may reach the same draining daemon again, so these have a budget of their own.
+  bool refused = false;
+};
+
+// A status without a Done or Failed event is a lost stream (after ReattachIfLost): UNAVAILABLE,
+// a stream reset by a proxy (UNKNOWN, INTERNAL), a call the server cancelled as it stopped
+// (CANCELLED; an interrupt of the user's never gets here), or NOT_FOUND from a re-attach that
+// reached another daemon.
+std::optional<Retry> RetryReason(const StreamResult& r, const WriteResult* written) {
+  const auto describe = [](const grpc::Status& s) {
+    return std::string(contract::StatusCodeName(s.error_code())) + ": " + s.error_message();
+  };
+  if (written) {
+    if (written->status.error_code() == grpc::StatusCode::UNAVAILABLE ||
+        written->status.error_code() == grpc::StatusCode::NOT_FOUND)
+      return Retry{"the outputs could not be fetched (" + describe(written->status) + ")"};
+    return std::nullopt;
+  }
+  if (r.failed) {
+    if (r.failed->code() == static_cast<int>(grpc::StatusCode::UNAVAILABLE))
+      return Retry{"the server handed the job back (UNAVAILABLE: " + r.failed->message() + ")",
+                   true};
+    return std::nullopt;
+  }
+  if (r.done || r.status.ok()) return std::nullopt;
+  switch (r.status.error_code()) {
+    case grpc::StatusCode::UNAVAILABLE:
+      if (r.job_id.empty())
+        return Retry{"the server did not take the job (" + describe(r.status) + ")", true};
+      [[fallthrough]];
+    case grpc::StatusCode::UNKNOWN:
+    case grpc::StatusCode::INTERNAL:
+    case grpc::StatusCode::CANCELLED:  // by the server as it stopped (the user's is handled before)
+      return Retry{"the connection to the server was lost (" + describe(r.status) + ")"};
+    case grpc::StatusCode::NOT_FOUND:
+      if (!r.job_id.empty())
+        return Retry{"the job was lost with its server (" + describe(r.status) + ")"};
+      return std::nullopt;
+    default:
+      return std::nullopt;
+  }
+}
+
+// Attempts a bake makes when daemons refuse it before baking (Retry::refused).
+constexpr int kRefusedAttempts = 10;
 
 }  // namespace
 
@@ -266,28 +345,55 @@ BakeOutcome BakeWithSpec(const CommonOptions& common, const BakeOptions& options
   auto stub = v1::ProbeBake::NewStub(channel);
   EventPrinter printer(EventPrinter::ChooseMode(common.json, common.quiet));
   const auto deadline = Deadline(options.timeout_seconds);
-  StreamResult r;
-  for (int attempt = 0; attempt < 2; ++attempt) {
-    // Upload what the server lacks; a blob evicted between upload and Bake is sent again once.
-    if (grpc::Status s = UploadMissing(*stub, pointers, nullptr); !s.ok()) return Failed(s);
-    grpc::ClientContext context;
-    if (deadline) context.set_deadline(*deadline);
-    interrupt.Arm([&context] { context.TryCancel(); });
-    auto reader = stub->Bake(&context, request);
-    r = ReadEvents(*reader, printer);
-    interrupt.Disarm();
-    r.attachment = AttachmentOf(context);
-    if (!(r.status.error_code() == grpc::StatusCode::FAILED_PRECONDITION && r.job_id.empty()))
-      break;
+  const int attempts = 1 + std::max(0, options.retries);
+  int attempt = 1;  // counts the attempts that lost work
+  for (int refusals = 0;;) {
+    BakeSession session;
+    StreamResult r;
+    std::optional<Retry> retry;
+    for (int upload = 0; upload < 2; ++upload) {
+      // Upload what the server lacks; a blob evicted between upload and Bake is sent again once.
+      if (grpc::Status s = UploadMissing(*stub, pointers, nullptr); !s.ok()) {
+        r.status = s;
+        break;
+      }
+      grpc::ClientContext context;
+      AddSessionMetadata(context);
+      if (deadline) context.set_deadline(*deadline);
+      interrupt.Arm([&context] { context.TryCancel(); });
+      auto reader = stub->Bake(&context, request);
+      r = ReadEvents(*reader, printer);
+      interrupt.Disarm();
+      r.attachment = AttachmentOf(context);
+      if (!(r.status.error_code() == grpc::StatusCode::FAILED_PRECONDITION && r.job_id.empty()))
+        break;
+    }
+    ReattachIfLost(*stub, r, printer, deadline, interrupt);
+    if (interrupt.interrupted()) {
+      outcome.code_name = "CANCELLED";
+      outcome.message = "interrupted";
+      outcome.exit_code = CancelAfterInterrupt(*stub, r);
+      return outcome;
+    }
+    std::optional<WriteResult> written;
+    if (r.done && r.status.ok()) written = WriteOutputs(*stub, *r.done, options.out);
+    retry = RetryReason(r, written ? &*written : nullptr);
+    const bool past_deadline = deadline && std::chrono::system_clock::now() >= *deadline;
+    const bool budget = retry && (retry->refused ? refusals + 1 < kRefusedAttempts && attempts > 1
+                                                 : attempt < attempts);
+    if (!retry || !budget || past_deadline)
+      return Finish(*stub, r, options.out, written ? &*written : nullptr);
+    printer.Close();
+    if (retry->refused) {
+      ++refusals;
+      std::fprintf(stderr, "probebake: %s; asking again\n", retry->reason.c_str());
+    } else {
+      ++attempt;
+      std::fprintf(stderr, "probebake: %s; baking again (attempt %d of %d)\n",
+                   retry->reason.c_str(), attempt, attempts);
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(std::min(1000, 100 * (refusals + attempt))));
   }
-  ReattachIfLost(*stub, r, printer, deadline, interrupt);
-  if (interrupt.interrupted()) {
-    outcome.code_name = "CANCELLED";
-    outcome.message = "interrupted";
-    outcome.exit_code = CancelAfterInterrupt(*stub, r);
-    return outcome;
-  }
-  return Finish(*stub, r, options.out);
 }
 
 int RunFetch(const CommonOptions& common, const std::string& job_id, const std::string& out,

@@ -23,6 +23,10 @@ struct BakeOptions {
   std::string out;
   double timeout_seconds = 0;  // 0 = no deadline
   bool no_cache = false;       // bake even if cached, store nothing (BakeRequest.skip_cache)
+  // Bakes run again when the daemon went away or handed the job back (a lost connection, a
+  // killed or draining daemon behind a balancer): at most this many more attempts, each in a new
+  // session (cli/connection.h, BakeSession), each announced by one line on stderr.
+  int retries = 2;
 };
 
 int RunBake(const CommonOptions& common, const BakeOptions& options, InterruptWatcher& interrupt);

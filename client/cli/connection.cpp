@@ -12,6 +12,7 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
+#include <random>
 #include <thread>
 #include <vector>
 
@@ -22,6 +23,7 @@
 #include <nlohmann/json.hpp>
 
 #include "contract/exit_codes.h"
+#include "contract/protocol.h"
 #include "contract/user_paths.h"
 #include "probebake/v1/service.grpc.pb.h"
 
@@ -206,6 +208,35 @@ pid_t StartDaemon(const std::string& socket_path, const std::string& log_path) {
 }
 
 }  // namespace
+
+namespace {
+
+thread_local std::string current_session;
+
+// 16 random lowercase hex digits.
+std::string NewSessionId() {
+  std::random_device random;
+  std::string id;
+  static constexpr char kHex[] = "0123456789abcdef";
+  for (int i = 0; i < 4; ++i) {
+    std::uint32_t r = random();
+    for (int j = 0; j < 4; ++j, r >>= 4) id.push_back(kHex[r & 15]);
+  }
+  return id;
+}
+
+}  // namespace
+
+BakeSession::BakeSession() : id_(NewSessionId()), previous_(current_session) {
+  current_session = id_;
+}
+
+BakeSession::~BakeSession() { current_session = previous_; }
+
+void AddSessionMetadata(grpc::ClientContext& context) {
+  if (!current_session.empty())
+    context.AddMetadata(std::string(contract::kSessionMetadata), current_session);
+}
 
 std::string FindDaemonBinary() {
   if (const char* env = std::getenv("PROBEBAKED"); env && *env) return env;

@@ -68,6 +68,25 @@ std::string FindDaemonBinary();
 // with the exit code for it (the error printed).
 int ExecDaemon(const std::vector<std::string>& args);
 
+// The session of one bake attempt (contract/protocol.h, kSessionMetadata): while it lives, every
+// call this thread tags with AddSessionMetadata carries its id, so a balancer keeps the attempt on
+// one daemon. Per thread: the concurrent bakes of a batch each have their own; a retried attempt
+// gets a new one (and so, behind a balancer, most likely another daemon).
+class BakeSession {
+ public:
+  BakeSession();
+  ~BakeSession();
+  BakeSession(const BakeSession&) = delete;
+  BakeSession& operator=(const BakeSession&) = delete;
+  const std::string& id() const { return id_; }
+
+ private:
+  std::string id_;
+  std::string previous_;
+};
+// Adds the current thread's session id to `context` (nothing outside a BakeSession).
+void AddSessionMetadata(grpc::ClientContext& context);
+
 // A channel on which the server answered ServerInfo. For a local target, starts the daemon if
 // needed and waits up to 30 s for it. `verbose` prints what is done on stderr. Throws ConnectError.
 std::shared_ptr<grpc::Channel> Connect(const ServerTarget& target, bool verbose);

@@ -25,8 +25,8 @@ InterruptWatcher::InterruptWatcher() {
       interrupted_ = true;
       // Run under the lock, so Disarm() returns only once the callback is not running.
       std::lock_guard lock(mutex_);
-      if (callback_) callback_();
-      callback_ = nullptr;
+      for (auto& [thread, callback] : callbacks_) callback();
+      callbacks_.clear();
     }
   });
 }
@@ -42,12 +42,12 @@ void InterruptWatcher::Arm(std::function<void()> on_interrupt) {
     on_interrupt();
     return;
   }
-  callback_ = std::move(on_interrupt);
+  callbacks_[std::this_thread::get_id()] = std::move(on_interrupt);
 }
 
 void InterruptWatcher::Disarm() {
   std::lock_guard lock(mutex_);
-  callback_ = nullptr;
+  callbacks_.erase(std::this_thread::get_id());
 }
 
 }  // namespace probebake::cli

@@ -5,6 +5,7 @@
 
 #include <atomic>
 #include <functional>
+#include <map>
 #include <mutex>
 #include <thread>
 
@@ -18,6 +19,8 @@ class InterruptWatcher {
   InterruptWatcher& operator=(const InterruptWatcher&) = delete;
 
   // Called once, from the watcher thread, at the first signal (at once if one already came).
+  // One callback per calling thread (the concurrent bakes of a batch each arm their own call);
+  // Disarm removes the calling thread's.
   void Arm(std::function<void()> on_interrupt);
   void Disarm();
   bool interrupted() const { return interrupted_.load(); }
@@ -26,7 +29,7 @@ class InterruptWatcher {
   std::atomic<bool> stop_{false};
   std::atomic<bool> interrupted_{false};
   std::mutex mutex_;
-  std::function<void()> callback_;
+  std::map<std::thread::id, std::function<void()>> callbacks_;
   std::thread thread_;
 };
 

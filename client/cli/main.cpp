@@ -50,6 +50,14 @@ int main(int argc, char** argv) {
   bake_cmd->add_flag("--quiet", common.quiet, "No progress on stderr");
   bake_cmd->add_flag("--no-cache", bake.no_cache,
                      "Bake even if the server has the result cached, and do not cache it");
+  bake_cmd->add_option("--retries", bake.retries,
+                       "Bake again this many times when the server goes away or hands the job "
+                       "back (each retry is one line on stderr)")
+      ->check(CLI::Range(0, 10));
+  int batch_jobs = 1;
+  bake_cmd->add_option("--jobs", batch_jobs,
+                       "With --batch: probes baked at a time (behind a balancer, over its daemons)")
+      ->check(CLI::Range(1, 64));
   add_common(bake_cmd);
 
   BakeOptions preview;  // cli/preview.h
@@ -112,7 +120,7 @@ int main(int argc, char** argv) {
                              "PROBE nor --spec with it\n");
         return probebake::contract::kExitUsage;
       }
-      return RunBatch(common, batch_file, bake, interrupt);
+      return RunBatch(common, batch_file, bake, batch_jobs, interrupt);
     }
     if (*bake_cmd && (bake.probe.empty() || bake.spec.empty())) {
       std::fprintf(stderr, "probebake bake: PROBE and --spec are required (or --batch)\n");

@@ -22,6 +22,11 @@ struct CacheCounters {
   std::atomic<std::uint64_t> shared_stored{0};
   std::atomic<std::uint64_t> shared_dropped{0};
   std::atomic<std::uint64_t> shared_skipped{0};
+  // Single flight across daemons (cache/tiered_cache.h): leases taken to bake a key, and bakes
+  // that waited for another daemon's lease instead (served from its result, or baked after it let
+  // the lease go without one).
+  std::atomic<std::uint64_t> flight_leases{0};
+  std::atomic<std::uint64_t> flight_waits{0};
 };
 
 }  // namespace probebake::cache

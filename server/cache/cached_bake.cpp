@@ -1,15 +1,21 @@
 #include "cache/cached_bake.h"
 
 #include <chrono>
+#include <memory>
+#include <thread>
 
 #include "engine/base/digest.h"
 #include "engine/base/errors.h"
+#include "cache/tiered_cache.h"
 
 namespace probebake::cache {
 
 namespace {
 
 using Clock = std::chrono::steady_clock;
+
+// How often a bake waiting on another daemon's lease looks for its result.
+constexpr auto kFlightPoll = std::chrono::milliseconds(100);
 
 double SecondsSince(Clock::time_point t0) {
   return std::chrono::duration<double>(Clock::now() - t0).count();
@@ -84,6 +90,31 @@ CachedBakeResult CachedBake::Run(CachedBakeRequest request, BakeEngine& engine,
     if (auto hit = Hit(key, request.use_cache)) return std::move(*hit);
   }
 
+  // Single flight across the daemons of a shared tier: one bakes the key under its lease, the
+  // others wait for its result (or for the lease to go: a holder that died lets it expire).
+  std::unique_ptr<FlightLease> lease;
+  SharedTier* shared = results_ && request.use_cache ? results_->shared_tier() : nullptr;
+  if (shared) {
+    bool waited = false;
+    for (;;) {
+      Flight flight = shared->TryLease(key);
+      if (flight.state != Flight::State::kBusy) {
+        lease = std::move(flight.lease);
+        break;
+      }
+      if (!waited) results_->counters().flight_waits.fetch_add(1);
+      waited = true;
+      const auto until = Clock::now() + kFlightPoll;
+      while (Clock::now() < until) {
+        control.Check();  // a cancelled or expired job stops waiting
+        std::this_thread::sleep_for(std::chrono::milliseconds(20));
+      }
+      if (shared->Has(key)) {
+        if (auto hit = Hit(key, request.use_cache)) return std::move(*hit);
+      }
+    }
+  }
+
   CachedBakeResult r;
   r.key = key;
   auto t0 = Clock::now();
@@ -121,7 +152,8 @@ CachedBakeResult CachedBake::Run(CachedBakeRequest request, BakeEngine& engine,
   if (results_ && request.use_cache) {
     // The cache is an optimisation: a result it cannot take is still a successful bake.
     try {
-      if (results_->Store(key, r.outputs) == PutOutcome::kNondeterministic) {
+      if (results_->Store(key, r.outputs, /*shared_now=*/lease != nullptr) ==
+          PutOutcome::kNondeterministic) {
         r.warnings.push_back("key " + key +
                              " was cached with other output bytes (non-deterministic bake); "
                              "the cached entry is kept");

@@ -13,9 +13,13 @@
 //           nothing. A second bake of a stored key with other bytes is counted (nondeterministic)
 //           and reported as a warning; a result the cache cannot take is a warning too.
 //
-// Identical concurrent requests are joined before this flow (the daemon's scheduler keys every
-// job on submission and attaches identical ones to the running job); the commands bake one probe
-// at a time.
+//   flight  with a shared tier, a miss takes the key's lease before baking (tiered_cache.h): the
+//           daemons that share the tier bake each key once; the others wait, polling, for the
+//           holder's result, which it writes to the shared tier at once, or for the lease to go.
+//
+// Identical concurrent requests on one daemon are joined before this flow (the daemon's scheduler
+// keys every job on submission and attaches identical ones to the running job); the commands bake
+// one probe at a time.
 #pragma once
 
 #include <functional>

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <memory>
+#include <random>
 #include <utility>
 
 #include "cache/action_cache.h"
@@ -146,14 +147,14 @@ bool RedisTier::Drain(std::chrono::milliseconds timeout) {
   return queue_cv_.wait_for(lock, timeout, [&] { return queue_.empty() && !writing_; });
 }
 
-void RedisTier::Write(const Pending& p) {
+void RedisTier::Write(RedisConnection& conn, const Pending& p) {
   for (const CachedFile& f : p.files) {
     if (f.digest.size_bytes > options_.max_blob_bytes) {
       counters_.shared_skipped.fetch_add(1);
       return;
     }
   }
-  if (!Ready(writer_)) {
+  if (!Ready(conn)) {
     counters_.shared_dropped.fetch_add(1);
     return;
   }
@@ -162,7 +163,7 @@ void RedisTier::Write(const Pending& p) {
     std::vector<std::vector<std::string_view>> exists;
     for (const CachedFile& f : p.files) blob_keys.push_back(BlobKey(f.digest));
     for (const std::string& k : blob_keys) exists.push_back({"EXISTS", k});
-    const std::vector<RedisReply> present = writer_.Pipeline(exists);
+    const std::vector<RedisReply> present = conn.Pipeline(exists);
 
     const std::string ttl = std::to_string(options_.ttl_seconds);
     const auto with_ttl = [&](std::vector<std::string_view> command) {
@@ -188,7 +189,7 @@ void RedisTier::Write(const Pending& p) {
     const std::string entry_key = EntryKey(p.key);
     const std::string text = SerializeEntry(p.key, entry);
     writes.push_back(with_ttl({"SET", entry_key, text}));
-    writer_.Pipeline(writes);
+    conn.Pipeline(writes);
     Succeeded();
     counters_.shared_stored.fetch_add(1);
   } catch (const RedisError& e) {
@@ -205,11 +206,141 @@ void RedisTier::WorkerLoop() {
     queue_.pop_front();
     writing_ = true;
     lock.unlock();
-    Write(p);
+    Write(writer_, p);
     lock.lock();
     writing_ = false;
     queue_cv_.notify_all();
   }
+}
+
+}  // namespace probebake::cache
+
+namespace probebake::cache {
+
+namespace {
+
+// KEYS[1] = the lease, ARGV[1] = the holder's token, ARGV[2] = the expiry in ms.
+constexpr const char* kRenewScript =
+    "if redis.call('GET', KEYS[1]) == ARGV[1] then "
+    "return redis.call('PEXPIRE', KEYS[1], ARGV[2]) else return 0 end";
+constexpr const char* kReleaseScript =
+    "if redis.call('GET', KEYS[1]) == ARGV[1] then "
+    "return redis.call('DEL', KEYS[1]) else return 0 end";
+
+std::string RandomToken() {
+  std::random_device random;
+  std::string token;
+  static constexpr char kHex[] = "0123456789abcdef";
+  for (int i = 0; i < 8; ++i) {
+    std::uint32_t r = random();
+    for (int j = 0; j < 4; ++j, r >>= 4) token.push_back(kHex[r & 15]);
+  }
+  return token;
+}
+
+}  // namespace
+
+// A held lease: renewed every third of its expiry by its own thread until it is dropped.
+class RedisTier::Lease final : public FlightLease {
+ public:
+  Lease(RedisTier& tier, std::string key, std::string token)
+      : tier_(tier), key_(std::move(key)), token_(std::move(token)) {
+    renewer_ = std::thread([this] {
+      std::unique_lock lock(mutex_);
+      const auto period = std::max(std::chrono::milliseconds(1), tier_.options_.lease / 3);
+      while (!cv_.wait_for(lock, period, [&] { return stop_; })) {
+        lock.unlock();
+        tier_.RenewLease(key_, token_);
+        lock.lock();
+      }
+    });
+  }
+  ~Lease() override {
+    {
+      std::lock_guard lock(mutex_);
+      stop_ = true;
+    }
+    cv_.notify_all();
+    renewer_.join();
+    tier_.ReleaseLease(key_, token_);
+  }
+
+ private:
+  RedisTier& tier_;
+  const std::string key_;
+  const std::string token_;
+  std::mutex mutex_;
+  std::condition_variable cv_;
+  bool stop_ = false;
+  std::thread renewer_;
+};
+
+Flight RedisTier::TryLease(const std::string& key) {
+  if (options_.lease.count() <= 0) return {};
+  std::lock_guard lock(lease_mutex_);
+  if (!Ready(leaser_)) return {};
+  try {
+    const std::string token = RandomToken();
+    const std::string ms = std::to_string(options_.lease.count());
+    const RedisReply reply = leaser_.Command({"SET", LeaseKey(key), token, "NX", "PX", ms});
+    Succeeded();
+    if (reply.type == RedisReply::Type::kNil) return {Flight::State::kBusy, nullptr};
+    counters_.flight_leases.fetch_add(1);
+    return {Flight::State::kHeld, std::make_unique<Lease>(*this, LeaseKey(key), token)};
+  } catch (const RedisError& e) {
+    Failed(e);
+    return {};
+  }
+}
+
+bool RedisTier::RenewLease(const std::string& lease_key, const std::string& token) {
+  std::lock_guard lock(lease_mutex_);
+  if (!Ready(leaser_)) return false;
+  try {
+    const std::string ms = std::to_string(options_.lease.count());
+    const RedisReply reply = leaser_.Command({"EVAL", kRenewScript, "1", lease_key, token, ms});
+    Succeeded();
+    if (reply.integer != 1 && log_)
+      log_(true, "a bake's lease expired before it was renewed; another daemon may bake the key too",
+           lease_key);
+    return reply.integer == 1;
+  } catch (const RedisError& e) {
+    Failed(e);
+    return false;
+  }
+}
+
+void RedisTier::ReleaseLease(const std::string& lease_key, const std::string& token) {
+  std::lock_guard lock(lease_mutex_);
+  if (!Ready(leaser_)) return;
+  try {
+    leaser_.Command({"EVAL", kReleaseScript, "1", lease_key, token});
+    Succeeded();
+  } catch (const RedisError& e) {
+    Failed(e);  // the lease expires by itself
+  }
+}
+
+bool RedisTier::Has(const std::string& key) {
+  std::lock_guard lock(lease_mutex_);
+  if (!Ready(leaser_)) return false;
+  try {
+    const RedisReply reply = leaser_.Command({"EXISTS", EntryKey(key)});
+    Succeeded();
+    return reply.integer == 1;
+  } catch (const RedisError& e) {
+    Failed(e);
+    return false;
+  }
+}
+
+bool RedisTier::StoreNow(const std::string& key, const std::vector<CachedFile>& files) {
+  const std::uint64_t before = counters_.shared_stored.load();
+  {
+    std::lock_guard lock(lease_mutex_);
+    Write(leaser_, Pending{key, files});
+  }
+  return counters_.shared_stored.load() > before;
 }
 
 }  // namespace probebake::cache

@@ -4,6 +4,8 @@
 //   <prefix>ac:<result key>    the action entry's canonical text (SerializeEntry, with its check
 //                              line), so a damaged entry is detected like a local one
 //   <prefix>cas:<sha256 hex>   the blob's bytes
+//   <prefix>lease:<result key> the lease of the daemon baking that key now (its random token),
+//                              with an expiry of lease_ms that the holder renews every third of it
 // with the default prefix "probebake:", and an optional expiry (ttl_seconds) set on every write.
 //
 // Reads (Fetch) are read-through: the entry, then all its blobs in one MGET; every blob is checked
@@ -45,6 +47,7 @@ struct RedisTierOptions {
   std::chrono::milliseconds timeout{250};  // connect and command timeout
   std::uint32_t ttl_seconds = 0;           // expiry of written keys; 0 = none
   std::string prefix = "probebake:";
+  std::chrono::milliseconds lease{10000};  // expiry of a bake's lease; 0 = no single flight
 };
 
 // Log lines of the tier: `warning` false is an informational line.
@@ -63,6 +66,9 @@ class RedisTier final : public SharedTier {
 
   std::optional<std::vector<CachedFile>> Fetch(const std::string& key) override;
   void Offer(const std::string& key, const std::vector<CachedFile>& files) override;
+  Flight TryLease(const std::string& key) override;
+  bool Has(const std::string& key) override;
+  bool StoreNow(const std::string& key, const std::vector<CachedFile>& files) override;
 
   // Waits until every queued result was written or dropped; false after `timeout`.
   bool Drain(std::chrono::milliseconds timeout);
@@ -71,6 +77,7 @@ class RedisTier final : public SharedTier {
 
   std::string EntryKey(const std::string& key) const { return options_.prefix + "ac:" + key; }
   std::string BlobKey(const BlobDigest& d) const { return options_.prefix + "cas:" + d.hash; }
+  std::string LeaseKey(const std::string& key) const { return options_.prefix + "lease:" + key; }
 
  private:
   struct Pending {
@@ -83,8 +90,12 @@ class RedisTier final : public SharedTier {
   bool Ready(RedisConnection& conn);
   void Failed(const std::exception& e);
   void Succeeded();
-  void Write(const Pending& p);
+  void Write(RedisConnection& conn, const Pending& p);
   void WorkerLoop();
+  class Lease;
+  // The lease commands on their own connection: false when the tier is off or the call failed.
+  bool RenewLease(const std::string& key, const std::string& token);
+  void ReleaseLease(const std::string& key, const std::string& token);
 
   const RedisTierOptions options_;
   const RedisAddress address_;
@@ -94,6 +105,8 @@ class RedisTier final : public SharedTier {
   std::mutex read_mutex_;  // guards reader_
   RedisConnection reader_;
   RedisConnection writer_;  // the worker's
+  std::mutex lease_mutex_;  // guards leaser_
+  RedisConnection leaser_;
 
   mutable std::mutex health_mutex_;  // guards the outage state below
   bool down_ = false;

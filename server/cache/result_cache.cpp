@@ -60,7 +60,13 @@ std::optional<std::vector<CachedFile>> ResultCache::LookupShared(const std::stri
   return files;
 }
 
-PutOutcome ResultCache::Store(const std::string& key, const std::vector<CachedFile>& files) {
+PutOutcome ResultCache::Store(const std::string& key, const std::vector<CachedFile>& files,
+                              bool shared_now) {
+  if (shared_now && shared_ != nullptr) {
+    // The daemons waiting on this key's lease read it from the shared tier as soon as it is there.
+    shared_->StoreNow(key, files);
+    return StoreLocal(key, files);
+  }
   const PutOutcome outcome = StoreLocal(key, files);
   // Write-behind: only a result new here (a rebake of a present key, or of a nondeterministic
   // one, is not written again).

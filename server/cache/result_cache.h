@@ -38,11 +38,15 @@ class ResultCache {
   // Stores the outputs of a successful bake: the blobs first, then the entry that names them, so
   // a crash in between leaves unreferenced blobs, never an entry without its blobs.
   // Throws EngineError (kLimitExceeded for a result larger than the cap, kIo).
-  PutOutcome Store(const std::string& key, const std::vector<CachedFile>& files);
+  // `shared_now`: the bake held the key's lease (tiered_cache.h), so the shared tier is written
+  // first and at once (StoreNow) instead of behind.
+  PutOutcome Store(const std::string& key, const std::vector<CachedFile>& files,
+                   bool shared_now = false);
 
   // Adds a shared tier (not owned; null: none): Lookup reads through it on a local miss and
   // copies what it finds into the local tier; Store offers newly stored results to it.
   void SetSharedTier(SharedTier* tier) { shared_ = tier; }
+  SharedTier* shared_tier() { return shared_; }
 
   // The verified blob store (for the daemon's uploads and downloads).
   BlobStore& blobs() { return verified_; }

@@ -34,6 +34,8 @@
 #include "service/metrics.h"
 #include "service/scheduler.h"
 
+extern char** environ;
+
 namespace probebake::daemon {
 
 namespace {
@@ -75,6 +77,7 @@ cache::RedisTierOptions RedisOptionsOf(const ServeConfig& config) {
   redis.queue = config.redis_queue;
   redis.timeout = std::chrono::milliseconds(config.redis_timeout_ms);
   redis.ttl_seconds = config.redis_ttl_seconds;
+  redis.lease = std::chrono::milliseconds(static_cast<std::int64_t>(config.redis_lease_seconds * 1000));
   return redis;
 }
 
@@ -249,10 +252,14 @@ std::string ServeUntilStopped(const ServeConfig& config, service::Scheduler& sch
   }
 }
 
-// Graceful shutdown: NOT_SERVING, refuse new jobs, let running ones finish within the grace
-// period, then cancel them, let the streams deliver their last events, stop.
+// Graceful shutdown (a drain): NOT_SERVING, refuse new jobs and hand the queued ones back
+// (UNAVAILABLE: a client retries them elsewhere), let running ones finish within the grace period,
+// then cancel them (handed back too); serve the downloads of the jobs just finished until no
+// GetBlob has been active for kFetchQuiet (within the grace period); let the streams deliver their
+// last events; stop.
 void ShutDown(const ServeConfig& config, grpc::Server& server, service::Scheduler& scheduler,
-              Logger& logger, const std::string& reason) {
+              service::ProbeBakeService& service, Logger& logger, const std::string& reason) {
+  constexpr auto kFetchQuiet = std::chrono::milliseconds(1000);
   logger.Info("shutting down", {{"reason", reason},
                                 {"running", scheduler.running()},
                                 {"grace_seconds", config.shutdown_grace_seconds}});
@@ -260,10 +267,17 @@ void ShutDown(const ServeConfig& config, grpc::Server& server, service::Schedule
   scheduler.StopAccepting();
   const auto grace = std::chrono::duration_cast<service::Clock::duration>(
       std::chrono::duration<double>(config.shutdown_grace_seconds));
-  if (!scheduler.WaitIdle(service::Clock::now() + grace)) {
+  const auto end_of_grace = service::Clock::now() + grace;
+  if (!scheduler.WaitIdle(end_of_grace)) {
     logger.Warn("grace period over: cancelling running jobs", {{"running", scheduler.running()}});
     scheduler.CancelRunning(service::CancelReason::kShutdown);
     scheduler.WaitIdle(service::Clock::now() + std::chrono::seconds(60));
+  }
+  // A client that got its Done event fetches the outputs next, in calls of their own.
+  const auto finished = service::Clock::now();
+  while (service::Clock::now() < end_of_grace &&
+         service::Clock::now() - std::max(service.last_fetch(), finished) < kFetchQuiet) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }
   server.Shutdown(std::chrono::system_clock::now() + std::chrono::seconds(2));
   server.Wait();
@@ -350,7 +364,7 @@ int Serve(ServeConfig config, const std::string& version) {
     }
 
     const std::string reason = ServeUntilStopped(config, scheduler, service, activity, logger);
-    ShutDown(config, *server, scheduler, logger, reason);
+    ShutDown(config, *server, scheduler, service, logger, reason);
     std::error_code ec;
     for (const std::string& a : config.listen)
       if (a.rfind("unix:", 0) == 0) fs::remove(a.substr(5), ec);
@@ -376,6 +390,7 @@ commands::Subcommand AddServeCommand(CLI::App& app, const std::string& version) 
             ServeConfig config;
             try {
               if (!config_file->empty()) ApplyConfigFile(*config_file, config);
+              ApplyConfigEnvironment(config, environ);
               apply_flags(config);
               CheckConfig(config);
             } catch (const ConfigError& e) {

@@ -5,6 +5,8 @@
 #include <CLI/CLI.hpp>
 #include <algorithm>
 #include <fstream>
+#include <cctype>
+#include <map>
 #include <memory>
 #include <set>
 #include <sstream>
@@ -75,6 +77,8 @@ void VisitFields(Visitor&& v) {
   v("redis_timeout_ms", &ServeConfig::redis_timeout_ms, "Redis connect and command timeout");
   v("redis_ttl_seconds", &ServeConfig::redis_ttl_seconds,
     "Expiry of the keys written to Redis (0 = never)");
+  v("redis_lease_seconds", &ServeConfig::redis_lease_seconds,
+    "Expiry of a bake's single-flight lease in Redis, renewed while it runs (0 = no single flight)");
 }
 
 // "--max-queued-jobs" for "max_queued_jobs"; the cache folder is also --cache (CONVENTIONS.md).
@@ -158,6 +162,60 @@ void ApplyConfigFile(const std::string& path, ServeConfig& config) {
   ApplyConfigJson(json, config, path);
 }
 
+std::string EnvironmentName(const std::string& key) {
+  std::string name = "PROBEBAKED_" + key;
+  std::transform(name.begin(), name.end(), name.begin(),
+                 [](unsigned char ch) { return static_cast<char>(std::toupper(ch)); });
+  return name;
+}
+
+void ApplyConfigEnvironment(ServeConfig& config, const char* const* environment) {
+  std::map<std::string, std::string> vars;
+  for (const char* const* e = environment; e && *e; ++e) {
+    const std::string entry = *e;
+    const std::size_t eq = entry.find('=');
+    if (eq == std::string::npos || entry.rfind("PROBEBAKED_", 0) != 0) continue;
+    vars[entry.substr(0, eq)] = entry.substr(eq + 1);
+  }
+  std::set<std::string> known;
+  VisitFields([&](const char* key, auto member, const char*) {
+    const std::string name = EnvironmentName(key);
+    known.insert(name);
+    const auto it = vars.find(name);
+    if (it == vars.end()) return;
+    using T = std::remove_reference_t<decltype(config.*member)>;
+    const std::string source = "environment " + name;
+    nlohmann::json value;
+    if constexpr (std::is_same_v<T, std::string>) {
+      value = it->second;
+    } else if constexpr (std::is_same_v<T, std::vector<std::string>>) {
+      // A list is comma-separated: "127.0.0.1:7070,unix:/run/probebaked.sock".
+      value = nlohmann::json::array();
+      std::size_t start = 0;
+      while (start <= it->second.size()) {
+        const std::size_t end = std::min(it->second.find(',', start), it->second.size());
+        if (end > start) value.push_back(it->second.substr(start, end - start));
+        start = end + 1;
+      }
+    } else {
+      // Numbers and true/false are read as JSON scalars, then checked like a file's values.
+      value = nlohmann::json::parse(it->second, nullptr, /*allow_exceptions=*/false);
+      if (value.is_discarded() || value.is_structured()) {
+        Bad(source, key, "\"" + it->second + "\" is not a " +
+                             (std::is_same_v<T, bool> ? "boolean (true or false)" : "number"));
+      }
+    }
+    FromJson(value, config.*member, source, key);
+  });
+  for (const auto& [name, value] : vars) {
+    if (!known.contains(name)) {
+      throw ConfigError("environment: " + name +
+                        ": unknown variable (each config key KEY is PROBEBAKED_KEY, e.g. "
+                        "PROBEBAKED_CACHE_DIR)");
+    }
+  }
+}
+
 void CheckConfig(const ServeConfig& c) {
   const std::string s = "config";
   if (c.max_concurrent_bakes < 1 || c.max_concurrent_bakes > 256) {
@@ -176,7 +234,8 @@ void CheckConfig(const ServeConfig& c) {
                                {"max_job_work_seconds", c.max_job_work_seconds},
                                {"upload_idle_seconds", c.upload_idle_seconds},
                                {"shutdown_grace_seconds", c.shutdown_grace_seconds},
-                               {"idle_exit_seconds", c.idle_exit_seconds}}) {
+                               {"idle_exit_seconds", c.idle_exit_seconds},
+                               {"redis_lease_seconds", c.redis_lease_seconds}}) {
     if (!(v >= 0 && v <= 1e7)) Bad(s, key, std::to_string(v) + " is outside [0, 1e7] seconds");
   }
   if (c.log_format != "text" && c.log_format != "json") {
@@ -217,6 +276,10 @@ void CheckConfig(const ServeConfig& c) {
   if (c.redis_max_blob_bytes < 0) Bad(s, "redis_max_blob_bytes", "must not be negative");
   if (c.redis_queue < 1 || c.redis_queue > 100000) {
     Bad(s, "redis_queue", std::to_string(c.redis_queue) + " is outside [1, 100000]");
+  }
+  if (c.redis_lease_seconds > 0 && c.redis_lease_seconds * 1000 < 3.0 * c.redis_timeout_ms) {
+    Bad(s, "redis_lease_seconds",
+        "must be 0 or at least three times redis_timeout_ms (a renewal is sent every third of it)");
   }
   if (c.redis_timeout_ms < 1 || c.redis_timeout_ms > 60000) {
     Bad(s, "redis_timeout_ms", std::to_string(c.redis_timeout_ms) + " is outside [1, 60000]");

@@ -1,6 +1,7 @@
-// Configuration of `probebaked serve`: a JSON file (--config FILE) and flags. Every key of the file
-// is also a flag ("max_queued_jobs" <-> --max-queued-jobs); flags override the file; an unknown
-// key or a value of the wrong type is an error naming the key.
+// Configuration of `probebaked serve`: a JSON file (--config FILE), the environment and flags. Every
+// key of the file is also a variable and a flag ("max_queued_jobs" <-> PROBEBAKED_MAX_QUEUED_JOBS
+// <-> --max-queued-jobs); the environment overrides the file and flags override both; an unknown
+// key or variable, or a value of the wrong type, is an error naming it.
 #pragma once
 
 #include <cstdint>
@@ -103,6 +104,10 @@ struct ServeConfig {
   std::uint32_t redis_queue = 64;
   std::uint32_t redis_timeout_ms = 250;
   std::uint32_t redis_ttl_seconds = 0;
+  // Single flight across daemons (cache/cached_bake.h): a bake holds its key's lease in Redis
+  // with this expiry, renewed while it runs; the other daemons asked for the key wait for its
+  // result. A daemon that dies loses its leases within this time. 0 = no single flight.
+  double redis_lease_seconds = 10;
 };
 
 class ConfigError : public std::runtime_error {
@@ -114,6 +119,12 @@ class ConfigError : public std::runtime_error {
 void ApplyConfigJson(const nlohmann::json& json, ServeConfig& config, const std::string& source);
 // Reads and applies a JSON config file. Throws ConfigError.
 void ApplyConfigFile(const std::string& path, ServeConfig& config);
+// Applies the PROBEBAKED_<KEY> variables of `environment` (a null-terminated "NAME=value" array,
+// e.g. environ): KEY is a config key in upper case (PROBEBAKED_CACHE_DIR); a list is
+// comma-separated, a boolean true or false. Applied after the file and before the flags. An
+// unknown PROBEBAKED_ variable or a bad value is a ConfigError naming the variable.
+void ApplyConfigEnvironment(ServeConfig& config, const char* const* environment);
+std::string EnvironmentName(const std::string& key);
 // Range checks across fields. Throws ConfigError naming the key.
 void CheckConfig(const ServeConfig& config);
 

@@ -150,8 +150,8 @@ class UploadReactor final : public grpc::ServerReadReactor<v1::UploadBlobRequest
 // Sends one blob in chunks of at most kMaxChunkBytes, one write in flight.
 class BlobReactor final : public grpc::ServerWriteReactor<v1::BlobChunk> {
  public:
-  BlobReactor(cache::BlobBytes bytes, ServiceMetrics& metrics)
-      : bytes_(std::move(bytes)), metrics_(metrics) {
+  BlobReactor(cache::BlobBytes bytes, ServiceMetrics& metrics, ActivityClock& fetches)
+      : bytes_(std::move(bytes)), metrics_(metrics), fetches_(fetches) {
     WriteNext();
   }
 
@@ -176,11 +176,13 @@ class BlobReactor final : public grpc::ServerWriteReactor<v1::BlobChunk> {
     chunk_.set_data(bytes_->data() + offset_, n);
     offset_ += n;
     metrics_.BytesSent(static_cast<std::int64_t>(n));
+    fetches_.Touch();
     StartWrite(&chunk_);
   }
 
   cache::BlobBytes bytes_;
   ServiceMetrics& metrics_;
+  ActivityClock& fetches_;
   std::size_t offset_ = 0;
   v1::BlobChunk chunk_;
 };
@@ -308,6 +310,13 @@ grpc::ServerUnaryReactor* ProbeBakeService::FindMissingBlobs(
   grpc::ServerUnaryReactor* reactor = context->DefaultReactor();
   const std::optional<Caller> caller = UnaryCaller(*context, reactor);
   if (!caller) return reactor;
+  // A draining daemon takes no new work: the client's upload would be wasted (its Bake would be
+  // refused), so it learns now and bakes elsewhere (behind a balancer, in a new session).
+  if (!scheduler_.accepting()) {
+    reactor->Finish(Status(StatusCode::UNAVAILABLE,
+                           "the server is shutting down and takes no new jobs; try another"));
+    return reactor;
+  }
   if (request->digests_size() > kMaxFindMissing) {
     reactor->Finish(Status(StatusCode::INVALID_ARGUMENT,
                            "digests: " + std::to_string(request->digests_size()) +
@@ -383,7 +392,7 @@ grpc::ServerWriteReactor<v1::BlobChunk>* ProbeBakeService::GetBlob(
     return new RefusedWriter<v1::BlobChunk>(
         Status(StatusCode::NOT_FOUND, "GetBlob: " + digest.ToString() + " is not on the server"));
   }
-  return new BlobReactor(std::move(bytes), metrics_);
+  return new BlobReactor(std::move(bytes), metrics_, fetches_);
 }
 
 grpc::Status ProbeBakeService::PrepareJob(const v1::BakeRequest& request, const Caller& caller,

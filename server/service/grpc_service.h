@@ -74,6 +74,9 @@ class ProbeBakeService final : public v1::ProbeBake::CallbackService {
   // Re-reads the token file if it changed; "" or the error (the old tokens stay).
   std::string ReloadTokens() { return tokens_.ReloadIfChanged(); }
   const UploadLimits& uploads() const { return uploads_; }
+  // When a GetBlob last started or sent a chunk: a draining daemon serves the downloads of the
+  // jobs it just finished until they have gone quiet (daemon/serve.cpp).
+  ActivityClock::Clock::time_point last_fetch() const { return fetches_.last(); }
 
  private:
   grpc::Status PrepareJob(const v1::BakeRequest& request, const Caller& caller, JobInput* input);
@@ -90,6 +93,7 @@ class ProbeBakeService final : public v1::ProbeBake::CallbackService {
   ServiceMetrics& metrics_;
   Logger& logger_;
   ActivityClock& activity_;
+  ActivityClock fetches_;
   UploadLimits uploads_;
   TokenTable tokens_;
   BlobGrants grants_;

@@ -72,6 +72,7 @@ void BakeJobRunner::Run(Job& job, engine::EngineContext& context) {
     SlotEngine slot(context);
     const cache::CachedBakeResult r = bake_.Run(std::move(request), slot, control);
     for (const auto& [stage, seconds] : r.seconds) metrics_.StageDuration(stage, seconds);
+    if (!r.cache_hit) metrics_.Baked();
     for (const std::string& w : r.warnings) logger_.Warn(w, {{"job", job.id()}, {"key", r.key}});
     v1::Done done;
     done.set_key(r.key);

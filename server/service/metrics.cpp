@@ -51,7 +51,12 @@ ServiceMetrics::ServiceMetrics(std::shared_ptr<prometheus::Registry> registry)
                     .Name("probebake_jobs_attached_total")
                     .Help("Bake requests attached to an identical queued or running job")
                     .Register(*registry_)
-                    .Add({})) {
+                    .Add({})),
+      baked_(prometheus::BuildCounter()
+                 .Name("probebake_bakes_total")
+                 .Help("Jobs whose result this daemon baked (not served from a cache)")
+                 .Register(*registry_)
+                 .Add({})) {
   for (const char* outcome :
        {"ok", "invalid_argument", "failed_precondition", "resource_exhausted", "cancelled",
         "deadline_exceeded", "unavailable", "internal", "rejected"}) {
@@ -72,6 +77,7 @@ void ServiceMetrics::SetRunning(std::size_t n) { running_.Set(static_cast<double
 void ServiceMetrics::BytesReceived(std::int64_t n) { received_.Increment(static_cast<double>(n)); }
 void ServiceMetrics::BytesSent(std::int64_t n) { sent_.Increment(static_cast<double>(n)); }
 void ServiceMetrics::JobAttached() { attached_.Increment(); }
+void ServiceMetrics::Baked() { baked_.Increment(); }
 
 std::vector<prometheus::MetricFamily> CacheMetrics::Collect() const {
   const auto family = [](const char* name, const char* help, std::uint64_t value) {
@@ -110,6 +116,12 @@ std::vector<prometheus::MetricFamily> CacheMetrics::Collect() const {
       family("probebake_cache_shared_skipped_total",
              "Results kept local because a blob exceeds the shared tier's size limit",
              counters_.shared_skipped.load()),
+      family("probebake_cache_flight_leases_total",
+             "Bakes run under a shared-tier lease (single flight across daemons)",
+             counters_.flight_leases.load()),
+      family("probebake_cache_flight_waits_total",
+             "Bakes that waited for another daemon's lease on the same key",
+             counters_.flight_waits.load()),
   };
 }
 

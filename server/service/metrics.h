@@ -13,6 +13,7 @@
 //   probebake_sent_bytes_total                blob bytes sent by GetBlob
 //   probebake_jobs_attached_total             Bake requests served by an identical job already
 //                                             queued or running (single flight)
+//   probebake_bakes_total                     jobs whose result this daemon baked (no cache hit)
 // and, with an on-disk cache (CacheMetrics, read from cache::CacheCounters at each scrape):
 //   probebake_cache_hits_total                bakes served from the result cache
 //   probebake_cache_misses_total              lookups without a usable result
@@ -23,6 +24,8 @@
 //   probebake_cache_shared_errors_total       shared-tier failures
 //   probebake_cache_shared_hits_total         results served from the shared tier (Redis)
 //   probebake_cache_shared_stored_total       results written to the shared tier
+//   probebake_cache_flight_leases_total       bakes run under a shared-tier lease
+//   probebake_cache_flight_waits_total        bakes that waited for another daemon's lease
 //   probebake_cache_shared_dropped_total      results not written (queue full / tier off)
 //   probebake_cache_shared_skipped_total      results kept local (a blob over redis_max_blob_bytes)
 #pragma once
@@ -66,6 +69,8 @@ class ServiceMetrics {
   void BytesSent(std::int64_t n);
   // A Bake request attached to an identical queued or running job (single flight).
   void JobAttached();
+  // A job whose result was baked here (not served from a cache).
+  void Baked();
 
  private:
   std::shared_ptr<prometheus::Registry> registry_;
@@ -76,6 +81,7 @@ class ServiceMetrics {
   prometheus::Counter& received_;
   prometheus::Counter& sent_;
   prometheus::Counter& attached_;
+  prometheus::Counter& baked_;
 };
 
 }  // namespace probebake::service

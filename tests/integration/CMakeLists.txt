@@ -2,16 +2,16 @@
 # socket in a private folder and stopped by it, driven through gRPC stubs and the probebake CLI.
 # Label "integration" (ctest -L integration).
 
-# Clients for the standard services the daemon serves: grpc.health.v1 and server reflection
+# Clients for the standard services the daemon serves: grpc.health.v1 (proto/) and server reflection
 # (grpc_cli and grpcurl are not in Debian, so the test has its own tiny reflection client).
 # APPEND_PATH: each file is compiled from its own folder (CMake 3.25's protobuf_generate only
 # handles files under the current source folder otherwise), so the headers are "health.pb.h" etc.
 set(IT_GEN_DIR ${CMAKE_CURRENT_BINARY_DIR}/gen)
 file(MAKE_DIRECTORY ${IT_GEN_DIR})
 add_library(probebake_it_protos STATIC
-  /usr/share/grpc-proto/grpc/health/v1/health.proto
   /usr/share/grpc-proto/grpc/reflection/v1alpha/reflection.proto)
-target_link_libraries(probebake_it_protos PUBLIC protobuf::libprotobuf gRPC::grpc++)
+target_link_libraries(probebake_it_protos PUBLIC protobuf::libprotobuf gRPC::grpc++
+  probebake_health_proto)
 target_include_directories(probebake_it_protos PUBLIC ${IT_GEN_DIR})
 protobuf_generate(TARGET probebake_it_protos LANGUAGE cpp APPEND_PATH PROTOC_OUT_DIR ${IT_GEN_DIR})
 protobuf_generate(TARGET probebake_it_protos LANGUAGE grpc APPEND_PATH

@@ -352,5 +352,55 @@ TEST_F(CliTest, ServeConfigFileAndFlags) {
   }
 }
 
+TEST_F(CliTest, ServeConfigFromTheEnvironmentAndHealth) {
+  // An unknown PROBEBAKED_ variable and a value of the wrong type name the variable (exit 2).
+  ProcessResult r = RunProcess({PROBEBAKED_BIN, "serve", "--listen", "127.0.0.1:0"},
+                               {{"PROBEBAKED_MAX_QUEUE", "4"}});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("PROBEBAKED_MAX_QUEUE: unknown variable"), std::string::npos) << r.err;
+  r = RunProcess({PROBEBAKED_BIN, "serve", "--listen", "127.0.0.1:0"},
+                 {{"PROBEBAKED_MAX_QUEUED_JOBS", "many"}});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("PROBEBAKED_MAX_QUEUED_JOBS"), std::string::npos) << r.err;
+
+  // The file, then the environment, then the flags; a list is comma-separated.
+  WriteFile(work_ / "env.json", R"({"max_queued_jobs": 5, "max_concurrent_bakes": 3})");
+  const std::string socket = work_ / "env.sock";
+  const std::string ready = work_ / "env-ready.json";
+  Process daemon({PROBEBAKED_BIN, "serve", "--config", work_ / "env.json", "--max-concurrent-bakes",
+                  "1", "--ready-file", ready},
+                 {{"PROBEBAKED_MAX_QUEUED_JOBS", "7"},
+                  {"PROBEBAKED_MAX_CONCURRENT_BAKES", "2"},
+                  {"PROBEBAKED_LISTEN", "127.0.0.1:0,unix:" + socket}},
+                 work_ / "env.out", work_ / "env.log");
+  ASSERT_TRUE(WaitFor([&] { return fs::exists(ready); }, 20s)) << daemon.Stderr();
+  const auto listen = json::parse(ReadFile(ready)).at("listen");
+  ASSERT_EQ(listen.size(), 2u);
+  EXPECT_EQ(listen[1], "unix:" + socket);
+  auto stub = v1::ProbeBake::NewStub(
+      grpc::CreateChannel(listen[0].get<std::string>(), grpc::InsecureChannelCredentials()));
+  grpc::ClientContext ctx;
+  v1::ServerInfoResponse info;
+  ASSERT_TRUE(stub->ServerInfo(&ctx, v1::ServerInfoRequest(), &info).ok());
+  EXPECT_EQ(info.limits().max_queued_jobs(), 7u);       // the environment over the file
+  EXPECT_EQ(info.limits().max_concurrent_bakes(), 1u);  // the flag over both
+
+  // `probebaked health`: SERVING is exit 0, on --server or on the config's first address.
+  r = RunProcess({PROBEBAKED_BIN, "health", "--server", listen[0].get<std::string>()});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(r.out, "SERVING\n");
+  r = RunProcess({PROBEBAKED_BIN, "health", "--service", "probebake.v1.ProbeBake"},
+                 {{"PROBEBAKED_LISTEN", "unix:" + socket}});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  r = RunProcess({PROBEBAKED_BIN, "health", "--service", "no.such.Service", "--server",
+                  "unix:" + socket});
+  EXPECT_EQ(r.exit_code, 4) << r.out;  // unavailable
+  daemon.Signal(SIGTERM);
+  ASSERT_EQ(daemon.Wait(30s), 0);
+  r = RunProcess({PROBEBAKED_BIN, "health", "--server", "unix:" + socket, "--timeout-seconds", "1"});
+  EXPECT_EQ(r.exit_code, 4);
+  EXPECT_NE(r.err.find(socket), std::string::npos) << r.err;
+}
+
 }  // namespace
 }  // namespace probebake::it
