@@ -43,6 +43,7 @@ add_test(NAME layering_self_test COMMAND Python3::Interpreter
 set_tests_properties(layering layering_self_test PROPERTIES LABELS unit)
 
 add_subdirectory(fuzz)
+add_subdirectory(deploy)
 
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
   add_subdirectory(integration)
