@@ -82,15 +82,16 @@ spec:
             preStop:
               sleep:
                 seconds: 10
-          # One worker per CPU; memory: connection and HTTP/2 buffers (8192 connections per
-          # worker at most), a request body buffer of 1 MiB per active upload.
+          # One worker per CPU (measured: ~1.6 ms of CPU per MB carried, docs/deploy.md);
+          # memory: connection and HTTP/2 buffers, and a request body buffer of 1 MiB
+          # (client_body_buffer_size) per upload in flight: 2 GiB holds ~1500 of them.
           resources:
             requests:
               cpu: "1"
-              memory: 256Mi
+              memory: 512Mi
             limits:
               cpu: "2"
-              memory: 1Gi
+              memory: 2Gi
           securityContext:
             allowPrivilegeEscalation: false
             readOnlyRootFilesystem: true

@@ -7,7 +7,11 @@
 #   - the Redis bytes one result adds (used_memory delta, sum of MEMORY USAGE, sum of STRLEN, key
 #     count) with a real redis-server on a unix socket, after the write-behind has stored it;
 #   - a local hit (the same bake again on the same daemon) and a shared-tier hit (a second daemon
-#     with an empty cache folder, same Redis).
+#     with an empty cache folder, same Redis);
+#   - the daemon's CPU time (user + system, /proc/PID/stat) for the cold bake (up to the result
+#     stored in Redis) and for the local hit, its peak RSS (VmHWM) after the cold bake, and the
+#     Redis commands and bytes of each phase (INFO stats / commandstats deltas, less those of
+#     the INFO calls themselves, calibrated once: about +-1.5 KB of noise on "out").
 # Usage: deploy/tools/measure_capacity.sh [--sizes "64 128 256 512"] [--repeat N] [--probe FILE]
 #        [--probebaked PATH] [--probebake PATH] [--workdir DIR]
 # Prints one tab-separated line per measurement and a summary table (medians) at the end.
@@ -95,6 +99,8 @@ stop_daemon() {
   kill -TERM "$1" 2>/dev/null || true
   wait "$1" 2>/dev/null || true
 }
+# cpu_ms PID: user + system CPU time of a process so far, in ms.
+cpu_ms() { awk -v hz="$(getconf CLK_TCK)" '{print int(($14 + $15) * 1000 / hz)}' "/proc/$1/stat"; }
 metric() { curl -s "http://127.0.0.1:$1/metrics" | awk -v m="$2" '$1 == m {print $2}'; }
 
 # spec_for S: the default chain scaled to face size S.
@@ -130,7 +136,7 @@ start_daemon warm "$work/cache-warm"
 bake "$work/warm.sock" "$work/spec-warm.json" "$work/out-warm" >/dev/null
 stop_daemon "$daemon_pid"
 
-declare -A cold hit shared ubytes musage vbytes nkeys obytes
+declare -A cold hit shared ubytes musage vbytes nkeys obytes cpu_cold cpu_hit
 for s in $sizes; do
   spec_for "$s" >"$work/spec-$s.json"
   for r in $(seq "$repeat"); do
@@ -141,11 +147,15 @@ for s in $sizes; do
     port_a=$metrics_port
     m0=$(used_memory)
     r0=$(redis_stats)
+    c0=$(cpu_ms "$pid_a")
     t=$(bake "$work/a.sock" "$work/spec-$s.json" "$work/out-$s")
     cold[$s]+="$t "
     printf 'cold_bake_s\t%s\t%s\t%.3f\n' "$s" "$r" "$t"
     # Wait for the write-behind to store the result in Redis.
     for _ in $(seq 400); do [[ "$(metric "$port_a" probebake_cache_shared_stored_total)" == 1 ]] && break; sleep 0.05; done
+    c1=$(cpu_ms "$pid_a")
+    cpu_cold[$s]+="$((c1 - c0)) "
+    printf 'daemon_cpu_ms_cold\t%s\t%s\t%s\n' "$s" "$r" "$((c1 - c0))"
     r1=$(redis_stats)
     m1=$(used_memory)
     printf 'redis_traffic_cold\t%s\t%s\t%s\n' "$s" "$r" "$(redis_delta "$r0" "$r1")"
@@ -166,7 +176,11 @@ for s in $sizes; do
     printf 'output_folder_bytes\t%s\t%s\t%s\n' "$s" "$r" "$ob"
     # The same bake again: a hit in the daemon's own (local) tier.
     r0=$(redis_stats)
+    c0=$(cpu_ms "$pid_a")
     t=$(bake "$work/a.sock" "$work/spec-$s.json" "$work/out-$s")
+    c1=$(cpu_ms "$pid_a")
+    cpu_hit[$s]+="$((c1 - c0)) "
+    printf 'daemon_cpu_ms_local_hit\t%s\t%s\t%s\n' "$s" "$r" "$((c1 - c0))"
     r1=$(redis_stats)
     printf 'redis_traffic_local_hit\t%s\t%s\t%s\n' "$s" "$r" "$(redis_delta "$r0" "$r1")"
     hit[$s]+="$t "
@@ -192,10 +206,11 @@ median() { tr ' ' '\n' | sed '/^$/d' | sort -g | awk '{a[NR] = $1} END {if (NR %
 echo
 echo "# load after: $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "# medians of $repeat runs"
-printf 'size\tcold_bake_s\tlocal_hit_s\tredis_hit_s\tredis_used_memory_delta\tredis_memory_usage_sum\tredis_value_bytes\tredis_keys\toutput_folder_bytes\n'
+printf 'size\tcold_bake_s\tlocal_hit_s\tredis_hit_s\tdaemon_cpu_ms_cold\tdaemon_cpu_ms_local_hit\tredis_used_memory_delta\tredis_memory_usage_sum\tredis_value_bytes\tredis_keys\toutput_folder_bytes\n'
 for s in $sizes; do
-  printf '%s\t%.3f\t%.3f\t%.3f\t%s\t%s\t%s\t%s\t%s\n' "$s" "$(median <<<"${cold[$s]}")" \
-    "$(median <<<"${hit[$s]}")" "$(median <<<"${shared[$s]}")" "$(median <<<"${ubytes[$s]}")" \
+  printf '%s\t%.3f\t%.3f\t%.3f\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$s" "$(median <<<"${cold[$s]}")" \
+    "$(median <<<"${hit[$s]}")" "$(median <<<"${shared[$s]}")" "$(median <<<"${cpu_cold[$s]}")" \
+    "$(median <<<"${cpu_hit[$s]}")" "$(median <<<"${ubytes[$s]}")" \
     "$(median <<<"${musage[$s]}")" "$(median <<<"${vbytes[$s]}")" "$(median <<<"${nkeys[$s]}")" \
     "$(median <<<"${obytes[$s]}")"
 done

@@ -35,6 +35,15 @@ else()
   message(WARNING "node not found (Debian: nodejs): the deploy schema checks are skipped")
 endif()
 
+# A second, independent reading of the compose file where Debian's docker-compose (v1.29) is
+# installed (not a project dependency: the schema check above is the one that always runs).
+find_program(PROBEBAKE_DOCKER_COMPOSE docker-compose)
+if(PROBEBAKE_DOCKER_COMPOSE)
+  add_test(NAME deploy_compose_v1_config
+           COMMAND sh -c "out=$('${PROBEBAKE_DOCKER_COMPOSE}' -p probebake -f '${deploy_dir}/compose.yaml' config -q 2>&1); rc=$?; echo \"$out\"; [ $rc -eq 0 ] && [ -z \"$out\" ]")
+  set_tests_properties(deploy_compose_v1_config PROPERTIES LABELS deploy TIMEOUT 60)
+endif()
+
 # deploy/k8s/balancer-config.yaml is generated from deploy/nginx/: it must be up to date.
 add_test(NAME deploy_k8s_configmap_sync
          COMMAND sh -c "sh '${deploy_dir}/tools/gen_balancer_config.sh' - | diff -u '${deploy_dir}/k8s/balancer-config.yaml' - && echo 'balancer-config.yaml is up to date'")

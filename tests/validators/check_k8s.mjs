@@ -3,7 +3,7 @@
 //   1. the JSON-schema validator of every object's kind (kubernetes-models' Model.validate(): types,
 //      required fields, enums, int32/int64 formats, ...);
 //   2. unknown fields, which those schemas allow (the API server rejects them under strict field
-//      validation, kubectl's default since Kubernetes 1.27): every object is type-checked as an
+//      validation, which kubectl asks for by default): every object is type-checked as an
 //      object literal of its kind's TypeScript interface (kubernetes-models' .d.ts) by the
 //      TypeScript compiler, whose excess-property check names any field the kind does not have.
 // Also: YAML syntax and duplicate keys (yaml), and that every apiVersion/kind is a built-in kind.
