@@ -122,6 +122,10 @@ int main(int argc, char** argv) {
       }
       return RunBatch(common, batch_file, bake, batch_jobs, interrupt);
     }
+    if (*bake_cmd && batch_jobs != 1) {
+      std::fprintf(stderr, "probebake bake: --jobs is for --batch (one probe bakes as one job)\n");
+      return probebake::contract::kExitUsage;
+    }
     if (*bake_cmd && (bake.probe.empty() || bake.spec.empty())) {
       std::fprintf(stderr, "probebake bake: PROBE and --spec are required (or --batch)\n");
       return probebake::contract::kExitUsage;

@@ -502,14 +502,16 @@ TEST_F(FarmTest, ABatchSpreadsOverTheNodes) {
 //   probebake_integration_tests --gtest_also_run_disabled_tests
 //     --gtest_filter='Farm.DISABLED_BatchThroughputByNodeCount'
 TEST(Farm, DISABLED_BatchThroughputByNodeCount) {
-  const int probes = 12;
+  // The bundled default chain (GGX 128 with four levels, irradiance, SH) on 512x256 probes.
+  const int probes = 16;
   for (int nodes = 1; nodes <= 3; ++nodes) {
     Farm farm(nodes);
-    nlohmann::json batch = {{"spec", nlohmann::json::parse(kSlowSpec)},
-                            {"probes", nlohmann::json::array()}};
+    nlohmann::json batch = {
+        {"spec", nlohmann::json::parse(ReadFile(SourceDir() + "/examples/default.json"))},
+        {"probes", nlohmann::json::array()}};
     for (int i = 0; i < probes; ++i) {
       const std::string probe = farm.dir() / ("t" + std::to_string(i) + ".exr");
-      WriteNoiseProbe(probe, 256, 128, 2000 + i);
+      WriteNoiseProbe(probe, 512, 256, 2000 + i);
       batch["probes"].push_back({{"name", "t" + std::to_string(i)}, {"file", probe}});
     }
     WriteFile(farm.dir() / "batch.json", batch.dump());

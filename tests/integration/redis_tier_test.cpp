@@ -10,6 +10,7 @@
 #include <chrono>
 #include <thread>
 
+#include "cache/redis_tier.h"
 #include "harness.h"
 #include "redis_harness.h"
 
@@ -264,6 +265,61 @@ TEST(RedisTier, RedisWithoutALocalCacheFolderIsAConfigError) {
                                      {}, std::chrono::seconds(20));
   EXPECT_NE(r.exit_code, 0);
   EXPECT_NE(r.err.find("redis: the shared tier needs a local tier"), std::string::npos) << r.err;
+}
+
+// The single-flight lease in-process, on two tiers (two daemons) sharing one real Redis: one holds
+// a key, the other is told it is busy while the holder renews the lease past its expiry, the lease
+// is free once dropped, and a lease left by a holder that died (no renewals) expires by itself.
+TEST(RedisTier, LeasesAreExclusiveRenewedAndExpireWhenTheirHolderDies) {
+  ::signal(SIGPIPE, SIG_IGN);  // as the daemon does: a Redis gone is an error, not a signal
+  TempDir dir;
+  RedisServer redis(dir.path());
+  ASSERT_EQ(redis.Start(), "");
+  cache::CacheCounters counters_a, counters_b;
+  cache::RedisTierOptions options;
+  options.address = redis.address();
+  options.lease = 900ms;  // renewed every 300 ms
+  cache::RedisTier a(options, counters_a, nullptr), b(options, counters_b, nullptr);
+  const std::string key(64, 'a');
+  {
+    cache::Flight held = a.TryLease(key);
+    ASSERT_EQ(held.state, cache::Flight::State::kHeld);
+    ASSERT_NE(held.lease, nullptr);
+    // Three expiries later the holder's renewals keep it: still busy for the other daemon.
+    for (int i = 0; i < 9; ++i) {
+      std::this_thread::sleep_for(300ms);
+      EXPECT_EQ(b.TryLease(key).state, cache::Flight::State::kBusy) << "after " << (i + 1) * 300
+                                                                    << " ms";
+    }
+    EXPECT_EQ(a.TryLease(key).state, cache::Flight::State::kBusy);  // not re-entrant
+  }
+  // Dropped: free at once.
+  cache::Flight next = b.TryLease(key);
+  EXPECT_EQ(next.state, cache::Flight::State::kHeld);
+  next.lease.reset();
+  EXPECT_EQ(counters_a.flight_leases.load(), 1u);
+  EXPECT_EQ(counters_b.flight_leases.load(), 1u);
+
+  // A holder that died leaves its lease without renewals: it expires within the lease time.
+  auto conn = redis.Connect();
+  conn->Command({"SET", a.LeaseKey(key), "dead-holder", "PX", "900"});
+  EXPECT_EQ(b.TryLease(key).state, cache::Flight::State::kBusy);
+  const auto t0 = std::chrono::steady_clock::now();
+  ASSERT_TRUE(WaitFor([&] { return b.TryLease(key).state == cache::Flight::State::kHeld; }, 5s));
+  const auto waited = std::chrono::steady_clock::now() - t0;
+  EXPECT_LE(waited, 900ms + 200ms);
+  // A lease that is not ours is never deleted by our release: the dead holder's key expired; put
+  // another daemon's lease in place and drop ours, then that lease must still be there.
+  {
+    cache::Flight ours = a.TryLease(std::string(64, 'b'));
+    ASSERT_EQ(ours.state, cache::Flight::State::kHeld);
+    conn->Command({"SET", a.LeaseKey(std::string(64, 'b')), "someone-else", "PX", "5000"});
+  }
+  EXPECT_EQ(conn->Command({"GET", a.LeaseKey(std::string(64, 'b'))}).str, "someone-else");
+
+  // Without Redis there is no single flight: bakes go on (kNone), never blocked.
+  redis.Kill();
+  EXPECT_EQ(b.TryLease(std::string(64, 'c')).state, cache::Flight::State::kNone);
 }
 
 }  // namespace
