@@ -1,5 +1,7 @@
 #include "cli/commands.h"
 
+#include <google/protobuf/io/coded_stream.h>
+#include <google/protobuf/io/zero_copy_stream_impl_lite.h>
 #include <google/protobuf/util/json_util.h>
 
 #include <chrono>
@@ -346,9 +348,20 @@ BakeOutcome BakeWithSpec(const CommonOptions& common, const BakeOptions& options
   EventPrinter printer(EventPrinter::ChooseMode(common.json, common.quiet));
   const auto deadline = Deadline(options.timeout_seconds);
   const int attempts = 1 + std::max(0, options.retries);
+  // The session's seed: what the bake is (not the probe's name), so the same bake reaches the same
+  // daemon behind a balancer; the attempt's number is added to it.
+  std::string content;
+  {
+    v1::BakeRequest keyed = request;
+    keyed.clear_probe_name();
+    google::protobuf::io::StringOutputStream stream(&content);
+    google::protobuf::io::CodedOutputStream coded(&stream);
+    coded.SetSerializationDeterministic(true);
+    keyed.SerializeToCodedStream(&coded);
+  }
   int attempt = 1;  // counts the attempts that lost work
   for (int refusals = 0;;) {
-    BakeSession session;
+    BakeSession session(content + "#" + std::to_string(attempt + refusals - 1));
     StreamResult r;
     std::optional<Retry> retry;
     for (int upload = 0; upload < 2; ++upload) {

@@ -12,7 +12,6 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <random>
 #include <thread>
 #include <vector>
 
@@ -24,6 +23,7 @@
 
 #include "contract/exit_codes.h"
 #include "contract/protocol.h"
+#include "contract/sha256.h"
 #include "contract/user_paths.h"
 #include "probebake/v1/service.grpc.pb.h"
 
@@ -213,21 +213,10 @@ namespace {
 
 thread_local std::string current_session;
 
-// 16 random lowercase hex digits.
-std::string NewSessionId() {
-  std::random_device random;
-  std::string id;
-  static constexpr char kHex[] = "0123456789abcdef";
-  for (int i = 0; i < 4; ++i) {
-    std::uint32_t r = random();
-    for (int j = 0; j < 4; ++j, r >>= 4) id.push_back(kHex[r & 15]);
-  }
-  return id;
-}
-
 }  // namespace
 
-BakeSession::BakeSession() : id_(NewSessionId()), previous_(current_session) {
+BakeSession::BakeSession(const std::string& seed)
+    : id_(contract::Sha256Hex(seed).substr(0, 32)), previous_(current_session) {
   current_session = id_;
 }
 

@@ -70,11 +70,13 @@ int ExecDaemon(const std::vector<std::string>& args);
 
 // The session of one bake attempt (contract/protocol.h, kSessionMetadata): while it lives, every
 // call this thread tags with AddSessionMetadata carries its id, so a balancer keeps the attempt on
-// one daemon. Per thread: the concurrent bakes of a batch each have their own; a retried attempt
-// gets a new one (and so, behind a balancer, most likely another daemon).
+// one daemon. The id is a digest of `seed`: the bake's content (its probe digests and spec) and
+// the attempt's number, so the same bake reaches the same daemon (its local cache, and identical
+// concurrent requests joined in its scheduler) while a retried attempt, and any other bake, is
+// hashed afresh. Per thread: the concurrent bakes of a batch each have their own.
 class BakeSession {
  public:
-  BakeSession();
+  explicit BakeSession(const std::string& seed);
   ~BakeSession();
   BakeSession(const BakeSession&) = delete;
   BakeSession& operator=(const BakeSession&) = delete;

@@ -14,10 +14,11 @@ inline constexpr std::size_t kChunkBytes = std::size_t{1} << 20;
 // names in CancelJobRequest.attachment.
 inline constexpr std::string_view kAttachmentMetadata = "probebake-attachment";
 
-// Initial metadata of every call of one bake attempt (upload, bake, watch, cancel, download): a
-// random id the client picks per attempt. A load balancer in front of several daemons hashes on it
-// (deploy/nginx/probebake.conf.in: `hash $http_probebake_session consistent`), so one attempt's
-// calls reach one daemon while different attempts spread. Daemons ignore it.
+// Initial metadata of every call of one bake attempt (upload, bake, watch, cancel, download): an id
+// the client derives from what it bakes (probe digests, spec) and the attempt's number. A load
+// balancer in front of several daemons hashes on it (deploy/nginx/probebake.conf.in: `hash
+// $http_probebake_session consistent`), so one attempt's calls reach one daemon, the same bake
+// reaches the same daemon again, and other bakes (and retries) spread. Daemons ignore it.
 inline constexpr std::string_view kSessionMetadata = "probebake-session";
 
 }  // namespace probebake::contract

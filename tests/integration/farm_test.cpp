@@ -4,11 +4,12 @@
 // CLI through the balancer. The nodes are processes, or with PROBEBAKE_FARM_IMAGE set containers
 // of that image (`docker run --network host`, tests/docker/farm.sh), in the same topology.
 //
-// What is checked is what the issue asks of a farm: bakes spread over the nodes; a bake landing on
-// another node is a shared-tier hit with the same bytes; a node killed mid-bake costs the client
-// one retry line and no failure; a drained node (SIGTERM) reports NOT_SERVING and no client call
-// fails; identical bakes on several nodes at once bake once (single flight through a Redis lease
-// that expires, so a dead holder blocks nobody); a batch spreads over the nodes. The figures
+// What is checked is what a farm must do: bakes spread over the nodes; the same bake reaches the
+// same node (its local tier), and on another node it is a shared-tier hit with the same bytes; a
+// node killed mid-bake costs the client one retry line and no failure; a drained node (SIGTERM)
+// reports NOT_SERVING and no client call fails; identical bakes on several nodes at once bake once
+// (single flight through a Redis lease that expires, so a dead holder blocks nobody); a batch
+// spreads over the nodes. The figures
 // (cross-node hit, retry after a kill, the drain) are printed, never asserted: timings belong in
 // benchmarks (Farm.DISABLED_BatchThroughputByNodeCount prints the batch throughput per node count).
 #include <gtest/gtest.h>
@@ -52,6 +53,12 @@ std::string FarmImage() {
   return image ? image : "";
 }
 
+// The docker client: $DOCKER, else Debian's.
+std::string Docker() {
+  const char* docker = std::getenv("DOCKER");
+  return docker && *docker ? docker : "/usr/bin/docker";
+}
+
 // One daemon of the farm: `probebaked serve` on 127.0.0.1 with its own cache folder, the shared
 // Redis and a metrics port, as a process or as a container of the farm image.
 class Node {
@@ -89,7 +96,7 @@ class Node {
       container_ = "probebake-farm-" + std::to_string(::getpid()) + "-" + name_;
       // The farm's folder (this node's, and Redis's socket) at the same path inside.
       const std::string farm = fs::path(redis_.substr(5)).parent_path().string();
-      argv = {"docker", "run", "--rm", "--name", container_, "--network", "host",
+      argv = {Docker(), "run", "--rm", "--name", container_, "--network", "host",
               "-v", farm + ":" + farm, FarmImage()};
     }
     argv.insert(argv.end(), serve.begin(), serve.end());
@@ -109,7 +116,7 @@ class Node {
     if (container_.empty()) {
       process_->Signal(sig);
     } else {
-      RunProcess({"docker", "kill", "--signal", std::to_string(sig), container_}, {}, 30s);
+      RunProcess({Docker(), "kill", "--signal", std::to_string(sig), container_}, {}, 30s);
     }
   }
   std::optional<int> Wait(std::chrono::milliseconds timeout) { return process_->Wait(timeout); }
@@ -148,7 +155,9 @@ class Node {
 // Redis, `count` nodes and nginx in front of them.
 class Farm {
  public:
-  explicit Farm(int count) : redis_(dir_.path()) {
+  // Containers run as the image's own user: they need to reach the farm's folder and Redis.
+  explicit Farm(int count) : redis_(dir_.path(), FarmImage().empty() ? "700" : "777") {
+    if (!FarmImage().empty()) fs::permissions(dir_.path(), fs::perms::all);
     if (FindNginx().empty())
       throw std::runtime_error("nginx is not installed (Debian package nginx-light, "
                                "scripts/packages.txt)");
@@ -328,39 +337,54 @@ TEST_F(FarmTest, BakesThroughTheBalancerSpreadOverTheNodes) {
   for (double d : done) EXPECT_GE(d, 1) << Show(done);
 }
 
-TEST_F(FarmTest, TheSameBakeOnAnotherNodeIsASharedHitWithTheSameBytes) {
+TEST_F(FarmTest, TheSameBakeReachesTheSameNodeAndAnotherNodeHitsTheSharedTier) {
   const std::string spec = Write("shared.json", SpecWithIrradiance(kSmallSpec, 70));
   const std::vector<double> baked_before = farm_->PerNode("probebake_bakes_total");
   ASSERT_EQ(Bake(Probe(), spec, farm_->dir() / "shared0").exit_code, 0);
   const std::vector<double> baked = Minus(farm_->PerNode("probebake_bakes_total"), baked_before);
   ASSERT_EQ(Sum(baked), 1);
   const std::size_t baker = std::max_element(baked.begin(), baked.end()) - baked.begin();
-  // Rebake until a rebake reaches another node (2/3 per try: 40 tries miss with p < 1e-7).
-  for (int i = 1; i <= 40; ++i) {
-    const std::vector<double> shared_before = farm_->PerNode("probebake_cache_shared_hits_total");
-    const auto t0 = Clock::now();
-    const std::string out = farm_->dir() / ("shared" + std::to_string(i));
-    const ProcessResult r = Bake(Probe(), spec, out);
+
+  // Through the balancer again: the session is the bake's, so the same node answers from its
+  // local tier (no shared-tier hit anywhere).
+  const std::vector<double> hits_before = farm_->PerNode("probebake_cache_hits_total");
+  const std::vector<double> shared_before = farm_->PerNode("probebake_cache_shared_hits_total");
+  auto t0 = Clock::now();
+  ASSERT_EQ(Bake(Probe(), spec, farm_->dir() / "shared1").exit_code, 0);
+  const double local_seconds = Seconds(Clock::now() - t0);
+  const std::vector<double> hits = Minus(farm_->PerNode("probebake_cache_hits_total"), hits_before);
+  EXPECT_EQ(hits[baker], 1) << Show(hits);
+  EXPECT_EQ(Sum(Minus(farm_->PerNode("probebake_cache_shared_hits_total"), shared_before)), 0);
+  EXPECT_EQ(Folder(farm_->dir() / "shared1"), Folder(farm_->dir() / "shared0"));
+
+  // The same bake on each other node (as after a scale-up or a node's restart moved its sessions):
+  // a shared-tier hit with the same bytes, nothing baked.
+  for (std::size_t i = 0; i < farm_->size(); ++i) {
+    if (i == baker) continue;
+    const std::string out = farm_->dir() / ("shared-on-" + farm_->node(i).name());
+    const double before = farm_->node(i).Metric("probebake_cache_shared_hits_total");
+    t0 = Clock::now();
+    const ProcessResult r =
+        RunProcess({PROBEBAKE_BIN, "bake", Probe(), "--spec", spec, "--out", out, "--server",
+                    farm_->node(i).address(), "--quiet"},
+                   {}, 120s);
     const double seconds = Seconds(Clock::now() - t0);
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    const std::vector<double> shared =
-        Minus(farm_->PerNode("probebake_cache_shared_hits_total"), shared_before);
-    if (Sum(shared) == 0) continue;  // a local hit on the node that baked it
-    const std::size_t reader = std::max_element(shared.begin(), shared.end()) - shared.begin();
-    EXPECT_NE(reader, baker);
+    EXPECT_EQ(farm_->node(i).Metric("probebake_cache_shared_hits_total") - before, 1);
     EXPECT_EQ(Folder(out), Folder(farm_->dir() / "shared0"));
-    EXPECT_EQ(Sum(Minus(farm_->PerNode("probebake_bakes_total"), baked_before)), 1)
-        << "the rebake baked nothing";
-    std::printf("cross-node shared-tier hit: %s baked, %s served it: %.3f s for the CLI call\n",
-                farm_->node(baker).name().c_str(), farm_->node(reader).name().c_str(), seconds);
-    return;
+    std::printf("%s baked; the rebake through nginx was a local hit on it in %.3f s; on %s it was "
+                "a shared-tier hit in %.3f s (CLI call)\n",
+                farm_->node(baker).name().c_str(), local_seconds, farm_->node(i).name().c_str(),
+                seconds);
   }
-  FAIL() << "no rebake reached another node in 40 tries";
+  EXPECT_EQ(Sum(Minus(farm_->PerNode("probebake_bakes_total"), baked_before)), 1);
 }
 
 TEST_F(FarmTest, IdenticalBakesOnSeveralNodesAtOnceBakeOnce) {
-  // Six clients at once: their sessions spread them over the nodes; the nodes that do not hold the
-  // key's lease wait for the holder's result.
+  // Two clients per node at once, each on the node's own address: every node is asked for the
+  // key; one holds its lease and bakes, the others wait for its result. Then three more through
+  // the balancer, at once: the bake's session sends them to one node, which joins them into one
+  // job (a hit by then).
   const std::string spec = Write("flight.json", SpecWithIrradiance(kSlowSpec, 12));
   const std::vector<double> before = farm_->PerNode("probebake_bakes_total");
   const std::vector<double> waits_before = farm_->PerNode("probebake_cache_flight_waits_total");
@@ -368,7 +392,10 @@ TEST_F(FarmTest, IdenticalBakesOnSeveralNodesAtOnceBakeOnce) {
   std::vector<ProcessResult> results(6);
   for (int i = 0; i < 6; ++i) {
     clients.emplace_back([&, i] {
-      results[i] = Bake(Probe(), spec, farm_->dir() / ("flight" + std::to_string(i)));
+      results[i] = RunProcess({PROBEBAKE_BIN, "bake", Probe(), "--spec", spec, "--out",
+                               farm_->dir() / ("flight" + std::to_string(i)), "--server",
+                               farm_->node(i % farm_->size()).address(), "--quiet"},
+                              {}, 300s);
     });
   }
   for (std::thread& t : clients) t.join();
@@ -376,12 +403,27 @@ TEST_F(FarmTest, IdenticalBakesOnSeveralNodesAtOnceBakeOnce) {
   const std::vector<double> baked = Minus(farm_->PerNode("probebake_bakes_total"), before);
   const std::vector<double> waits =
       Minus(farm_->PerNode("probebake_cache_flight_waits_total"), waits_before);
-  std::printf("6 identical bakes at once: bakes per node %s, lease waits per node %s\n",
+  std::printf("6 identical bakes at once, 2 per node: bakes per node %s, lease waits per node %s\n",
               Show(baked).c_str(), Show(waits).c_str());
   EXPECT_EQ(Sum(baked), 1);
+  EXPECT_GE(Sum(waits), 1) << "a node without the lease waited for it";
   for (int i = 1; i < 6; ++i)
     EXPECT_EQ(Folder(farm_->dir() / ("flight" + std::to_string(i))),
               Folder(farm_->dir() / "flight0"));
+
+  clients.clear();
+  for (int i = 0; i < 3; ++i) {
+    clients.emplace_back([&, i] {
+      results[i] = Bake(Probe(), spec, farm_->dir() / ("flight-lb" + std::to_string(i)));
+    });
+  }
+  for (std::thread& t : clients) t.join();
+  for (int i = 0; i < 3; ++i) {
+    ASSERT_EQ(results[i].exit_code, 0) << results[i].err;
+    EXPECT_EQ(Folder(farm_->dir() / ("flight-lb" + std::to_string(i))),
+              Folder(farm_->dir() / "flight0"));
+  }
+  EXPECT_EQ(Sum(Minus(farm_->PerNode("probebake_bakes_total"), before)), 1);
 }
 
 TEST_F(FarmTest, AKilledNodeCostsOneRetryAndTheSameBytes) {

@@ -26,7 +26,8 @@ std::string FindRedisServer() {
   return "";
 }
 
-RedisServer::RedisServer(const std::string& dir) : dir_(dir), socket_(dir + "/redis.sock") {}
+RedisServer::RedisServer(const std::string& dir, std::string socket_perm)
+    : dir_(dir), socket_(dir + "/redis.sock"), socket_perm_(std::move(socket_perm)) {}
 
 RedisServer::~RedisServer() { Kill(); }
 
@@ -42,7 +43,7 @@ std::string RedisServer::Start() {
   const std::string n = std::to_string(++starts_);
   process_ = std::make_unique<Process>(
       std::vector<std::string>{bin, "--port", "0", "--unixsocket", socket_, "--unixsocketperm",
-                               "700", "--save", "", "--appendonly", "no", "--daemonize", "no",
+                               socket_perm_, "--save", "", "--appendonly", "no", "--daemonize", "no",
                                "--dir", dir_, "--loglevel", "warning"},
       EnvChanges{}, dir_ + "/redis-" + n + ".out", dir_ + "/redis-" + n + ".err");
   std::string last_error;

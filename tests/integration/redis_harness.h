@@ -17,8 +17,10 @@ std::string FindRedisServer();
 
 class RedisServer {
  public:
-  // Does not start yet; the socket will be <dir>/redis.sock.
-  explicit RedisServer(const std::string& dir);
+  // Does not start yet; the socket will be <dir>/redis.sock, with permissions `socket_perm`
+  // (octal, redis-server's --unixsocketperm: "700" for this user only; containers of another uid
+  // need more).
+  explicit RedisServer(const std::string& dir, std::string socket_perm = "700");
   ~RedisServer();  // SIGKILL if running
 
   // Starts redis-server and waits until it answers PING; "" on success, else why not.
@@ -32,7 +34,7 @@ class RedisServer {
   std::unique_ptr<cache::RedisConnection> Connect() const;
 
  private:
-  std::string dir_, socket_;
+  std::string dir_, socket_, socket_perm_;
   std::unique_ptr<Process> process_;
   int starts_ = 0;
 };
