@@ -90,14 +90,15 @@ class Node {
         // Short enough for the tests to see a dead holder's lease expire.
         "--redis-lease-seconds", "3", "--shutdown-grace-seconds", "60"};
     std::vector<std::string> argv;
+    if (core_ >= 0) argv = {"/usr/bin/taskset", "-c", std::to_string(core_)};
     if (FarmImage().empty()) {
-      argv = {PROBEBAKED_BIN};
+      argv.push_back(PROBEBAKED_BIN);
     } else {
       container_ = "probebake-farm-" + std::to_string(::getpid()) + "-" + name_;
       // The farm's folder (this node's, and Redis's socket) at the same path inside.
       const std::string farm = fs::path(redis_.substr(5)).parent_path().string();
-      argv = {Docker(), "run", "--rm", "--name", container_, "--network", "host",
-              "-v", farm + ":" + farm, FarmImage()};
+      argv.insert(argv.end(), {Docker(), "run", "--rm", "--name", container_, "--network", "host",
+                               "-v", farm + ":" + farm, FarmImage()});
     }
     argv.insert(argv.end(), serve.begin(), serve.end());
     process_ = std::make_unique<Process>(argv, EnvChanges{}, dir_ + "/out.log",
@@ -111,6 +112,8 @@ class Node {
     metrics_port_ = j.at("metrics_port").get<int>();
   }
 
+  // Runs the daemon (its bake threads and PoCL's) on one CPU only; -1 = any.
+  void PinTo(int core) { core_ = core; }
   bool Running() { return process_ && !process_->Wait(0ms).has_value(); }
   void Signal(int sig) {
     if (container_.empty()) {
@@ -149,6 +152,7 @@ class Node {
  private:
   std::string name_, dir_, redis_, address_, container_;
   int metrics_port_ = 0;
+  int core_ = -1;
   std::unique_ptr<Process> process_;
 };
 
@@ -156,7 +160,9 @@ class Node {
 class Farm {
  public:
   // Containers run as the image's own user: they need to reach the farm's folder and Redis.
-  explicit Farm(int count) : redis_(dir_.path(), FarmImage().empty() ? "700" : "777") {
+  // `pin`: node i runs on CPU i mod the machine's CPUs (a node a core, where there are enough).
+  explicit Farm(int count, bool pin = false)
+      : redis_(dir_.path(), FarmImage().empty() ? "700" : "777") {
     if (!FarmImage().empty()) fs::permissions(dir_.path(), fs::perms::all);
     if (FindNginx().empty())
       throw std::runtime_error("nginx is not installed (Debian package nginx-light, "
@@ -165,6 +171,8 @@ class Farm {
     for (int i = 1; i <= count; ++i) {
       nodes_.push_back(std::make_unique<Node>("n" + std::to_string(i),
                                               dir_ / ("n" + std::to_string(i)), redis_.address()));
+      if (pin)
+        nodes_.back()->PinTo(static_cast<int>((i - 1) % std::max(1u, std::thread::hardware_concurrency())));
       nodes_.back()->Start();
     }
     StartNginx();
@@ -540,14 +548,19 @@ TEST_F(FarmTest, ABatchSpreadsOverTheNodes) {
   EXPECT_EQ(report["succeeded"], 30);
 }
 
-// Throughput of one batch through the balancer with 1, 2 and 3 nodes (a figure, not a check):
+// Throughput of one batch through the balancer with 1, 2 and 3 nodes (a figure, not a check), with
+// the nodes free to use every core and then each pinned to one core (PoCL's device threads use
+// every core a process may run on, so on a machine of few cores only the pinned run shows what a
+// node adds):
 //   probebake_integration_tests --gtest_also_run_disabled_tests
 //     --gtest_filter='Farm.DISABLED_BatchThroughputByNodeCount'
 TEST(Farm, DISABLED_BatchThroughputByNodeCount) {
   // The bundled default chain (GGX 128 with four levels, irradiance, SH) on 512x256 probes.
   const int probes = 16;
-  for (int nodes = 1; nodes <= 3; ++nodes) {
-    Farm farm(nodes);
+  for (int run = 0; run < 6; ++run) {
+    const int nodes = run % 3 + 1;
+    const bool pinned = run >= 3;
+    Farm farm(nodes, pinned);
     nlohmann::json batch = {
         {"spec", nlohmann::json::parse(ReadFile(SourceDir() + "/examples/default.json"))},
         {"probes", nlohmann::json::array()}};
@@ -565,9 +578,9 @@ TEST(Farm, DISABLED_BatchThroughputByNodeCount) {
         {}, 1200s);
     const double seconds = Seconds(Clock::now() - t0);
     ASSERT_EQ(r.exit_code, 0) << r.err;
-    std::printf("%d node(s), %d probes, --jobs %d: %.2f s, %.3f probes/s, bakes per node %s\n",
-                nodes, probes, nodes * 2, seconds, probes / seconds,
-                Show(farm.PerNode("probebake_bakes_total")).c_str());
+    std::printf("%d node(s)%s, %d probes, --jobs %d: %.2f s, %.3f probes/s, bakes per node %s\n",
+                nodes, pinned ? " a core each" : " on every core", probes, nodes * 2, seconds,
+                probes / seconds, Show(farm.PerNode("probebake_bakes_total")).c_str());
   }
 }
 
