@@ -44,8 +44,14 @@ target_include_directories(probebake_cache_writer PRIVATE ${CMAKE_CURRENT_SOURCE
 target_compile_options(probebake_cache_writer PRIVATE ${PROBEBAKE_WARNINGS})
 target_link_libraries(probebake_cache_writer PRIVATE probebake_cache)
 include(GoogleTest)
-gtest_discover_tests(probebake_integration_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "-FarmTest.*"
+gtest_discover_tests(probebake_integration_tests DISCOVERY_TIMEOUT 60
+  TEST_FILTER "-FarmTest.*:Admission.EstimateBoundsTheMeasuredPeakMemory"
   PROPERTIES LABELS integration TIMEOUT 120)
+# Bakes the largest probes the admission estimate is checked against (about 70 s alone on two
+# cores, more beside other tests).
+gtest_discover_tests(probebake_integration_tests DISCOVERY_TIMEOUT 60
+  TEST_FILTER "Admission.EstimateBoundsTheMeasuredPeakMemory"
+  PROPERTIES LABELS integration TIMEOUT 360)
 # The farm (farm_test.cpp: three daemons, Redis and nginx per test, bakes with the float64
 # reference) takes longer: label "farm" (ctest -L farm).
 gtest_discover_tests(probebake_integration_tests DISCOVERY_TIMEOUT 60 TEST_FILTER "FarmTest.*"
