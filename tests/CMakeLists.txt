@@ -49,3 +49,4 @@ if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/integration/CMakeLists.txt)
 endif()
 # The Blender add-on in headless Blender (tests/blender/test_addon.py).
 add_subdirectory(blender)
+add_subdirectory(docker)
