@@ -189,5 +189,8 @@ fi
 pb_log "docker build: $(since "$t0")"
 size=$("$PB_DOCKER" image inspect -f '{{.Size}}' "$image")
 pb_log "image $image ($name:latest): $("$PB_DOCKER" image inspect -f '{{.Id}}' "$image" | cut -c1-19), $((size / 1000000)) MB ($size bytes)"
+# The binaries' digests: the same commit should give the same ones on any machine.
+"$PB_DOCKER" run --rm --network none --entrypoint sha256sum "$image" /usr/local/bin/probebaked \
+  /usr/local/bin/probebake | sed 's/^/build.sh: /' >&2
 "$PB_DOCKER" history --format '{{.Size}}\t{{.CreatedBy}}' "$image" | cut -c1-110 >&2
 echo "$image"

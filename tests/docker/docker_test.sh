@@ -112,6 +112,17 @@ uid=${user%%:*}
 [[ $uid =~ ^[0-9]+$ && $uid != 0 ]] || fail "the image's user is '$user', not a numeric non-root uid"
 healthcheck=$("$PB_DOCKER" image inspect -f '{{json .Config.Healthcheck.Test}}' "$image")
 log "image user $user, health check $healthcheck"
+# The build's apt secrets and lists left nothing in the image: where they were mounted there is
+# nothing (or the public image's own sources), and apt has no lists.
+"$PB_DOCKER" run --rm --network none --entrypoint sh "$image" -c '
+  set -e
+  test ! -e /etc/apt/apt.conf.d/99build-host
+  test ! -s /etc/apt/sources.list
+  grep -q "^URIs: http://deb.debian.org/debian$" /etc/apt/sources.list.d/debian.sources
+  test -z "$(ls /var/lib/apt/lists | grep -v "^partial$" || true)"
+  test -z "$(ls /var/cache/apt/archives 2>/dev/null | grep "\.deb$" || true)"' ||
+  fail "the image holds apt configuration or lists from its build"
+log "image: no build-time apt configuration, lists or packages left in it"
 
 # 3. A container: the socket folder bind-mounted (owned by the image's user), the caches on
 # volumes, configured by the image's file and by PROBEBAKED_* variables.
