@@ -104,9 +104,9 @@ RUN --mount=type=secret,id=apt-sources,target=/etc/apt/sources.list.d/debian.sou
            /var/cache/ldconfig/aux-cache /var/lib/dpkg/*-old; \
     echo 'probebake:x:10001:10001:probebaked:/var/lib/probebake:/usr/sbin/nologin' >> /etc/passwd; \
     echo 'probebake:x:10001:' >> /etc/group; \
-    mkdir -p /var/lib/probebake /var/cache/probebake /var/cache/pocl /etc/probebake; \
-    chown 10001:10001 /var/lib/probebake /var/cache/probebake /var/cache/pocl; \
-    chmod 0750 /var/lib/probebake /var/cache/probebake /var/cache/pocl
+    mkdir -p /var/lib/probebake /var/cache/probebake /etc/probebake; \
+    chown 10001:10001 /var/lib/probebake /var/cache/probebake; \
+    chmod 0750 /var/lib/probebake /var/cache/probebake
 
 COPY --from=build /out/bin/probebaked /out/bin/probebake /usr/local/bin/
 COPY docker/probebaked.json /etc/probebake/probebaked.json
@@ -118,19 +118,23 @@ LABEL org.opencontainers.image.title="probebaked" \
       org.opencontainers.image.version="${VERSION}" \
       org.opencontainers.image.revision="${REVISION}"
 
-# The result cache (cache_dir) and PoCL's kernel cache (cl_cache_dir): both survive the
-# container, so a new container serves cached results and starts with compiled kernels.
-VOLUME ["/var/cache/probebake", "/var/cache/pocl"]
+# The result cache (cache_dir) and, in its pocl/ folder, PoCL's kernel cache (cl_cache_dir's
+# default): one volume, so a new container serves cached results and starts with compiled
+# kernels, and a read-only root file system needs only this one writable mount.
+VOLUME ["/var/cache/probebake"]
 ENV HOME=/var/lib/probebake
 USER 10001:10001
 WORKDIR /var/lib/probebake
 
-# grpc.health.v1 through the binary itself: probebaked health asks $PROBEBAKED_HEALTH_SERVER
-# (default 127.0.0.1:7070, the default config's address); set it when listening elsewhere.
+# grpc.health.v1 through the binary itself: probebaked health asks the first listen address of
+# the same config serve reads (this file, then the PROBEBAKED_* variables), so a container
+# configured by environment is checked where it listens. A config file elsewhere: mount it over
+# this one, or override the health check.
 HEALTHCHECK --interval=10s --timeout=5s --start-period=60s --retries=3 \
-    CMD ["probebaked", "health"]
+    CMD ["probebaked", "health", "--config", "/etc/probebake/probebaked.json", "--timeout-seconds", "4"]
 
-# Config: the file below, overridden by PROBEBAKED_<KEY> environment variables, overridden by
-# flags appended to the command (docker run IMAGE serve --config ... --listen ...).
+# Config: the file below, overridden by PROBEBAKED_<KEY> environment variables (lists
+# comma-separated), overridden by flags appended to the command (docker run IMAGE serve --config
+# ... --listen ...).
 ENTRYPOINT ["probebaked"]
 CMD ["serve", "--config", "/etc/probebake/probebaked.json"]

@@ -5,13 +5,13 @@
 #   - the image: $PROBEBAKE_IMAGE if given (it must exist in that daemon), else docker/build.sh;
 #   - a container with --network host, the image's non-root user, configured by its file plus
 #     PROBEBAKED_* environment variables to listen only on a unix socket in a bind-mounted
-#     folder, the result and kernel caches on named volumes;
+#     folder, the result cache (and PoCL's kernel cache in it) on a named volume;
 #   - health through grpc.health.v1: `probebaked health` run in the container (docker exec) and
 #     the image's HEALTHCHECK as `docker inspect` reports it;
 #   - a bake of the probe with the host's probebake CLI over that socket (the manifest is there),
 #     a second bake that is a cache hit (the `done` event's cache_hit), the daemon's uid;
 #   - SIGTERM: the container exits 0 within the grace period;
-#   - a second container on the same volumes: a cache hit from the first container's result
+#   - a second container on the same volume: a cache hit from the first container's result
 #     cache, and PoCL's kernel cache already filled.
 # Exit 77 (ctest SKIP_RETURN_CODE) only when Docker cannot run on this machine at all.
 #
@@ -130,7 +130,7 @@ sockdir=$tmp/run
 mkdir -p "$sockdir"
 chown "$user" "$sockdir"
 chmod 0750 "$sockdir"
-volumes=("$run_id-cache" "$run_id-pocl")
+volumes=("$run_id-cache")
 for v in "${volumes[@]}"; do "$PB_DOCKER" volume create "$v" >/dev/null; done
 socket=$sockdir/probebaked.sock
 
@@ -139,10 +139,9 @@ start_container() { # name
   containers+=("$name")
   rm -f "$sockdir/ready.json"
   "$PB_DOCKER" run -d --name "$name" --network host \
-    -v "$sockdir:/run/probebake" -v "$run_id-cache:/var/cache/probebake" -v "$run_id-pocl:/var/cache/pocl" \
+    -v "$sockdir:/run/probebake" -v "$run_id-cache:/var/cache/probebake" \
     -e PROBEBAKED_LISTEN=unix:/run/probebake/probebaked.sock \
     -e PROBEBAKED_READY_FILE=/run/probebake/ready.json \
-    -e PROBEBAKED_HEALTH_SERVER=unix:/run/probebake/probebaked.sock \
     --health-interval 2s --health-start-period 120s \
     "$image" >/dev/null
   local t0 i status
@@ -161,9 +160,15 @@ ready = json.load(open(sys.argv[1]))
 bad = [a for a in ready["listen"] if not (a.startswith("unix:") or a.startswith("127.0.0.1:"))]
 sys.exit(1 if bad or ready.get("metrics_port", 0) else 0)
 EOF
-  # grpc.health.v1 from inside, as the HEALTHCHECK runs it, then Docker's own view of it.
-  "$PB_DOCKER" exec "$name" probebaked health || fail "probebaked health in $name did not report SERVING"
-  log "$name: probebaked health exits 0"
+  # grpc.health.v1 from inside, as the image's HEALTHCHECK runs it (the address from the config
+  # file and the environment), then Docker's own view of it.
+  local check out
+  check=$("$PB_DOCKER" image inspect -f '{{range $i, $a := .Config.Healthcheck.Test}}{{if $i}}{{$a}} {{end}}{{end}}' "$image")
+  [[ $check == probebaked\ health* ]] || fail "the image's health check is not probebaked health: $check"
+  # shellcheck disable=SC2086
+  out=$("$PB_DOCKER" exec "$name" $check) || fail "'$check' in $name exited $? ($out)"
+  [[ $out == SERVING ]] || fail "'$check' in $name printed '$out', not SERVING"
+  log "$name: '$check' -> $out, exit 0"
   for ((i = 0; i < 120; i++)); do
     status=$("$PB_DOCKER" inspect -f '{{.State.Health.Status}}' "$name")
     [[ $status == healthy ]] && break
@@ -212,11 +217,12 @@ bake "$tmp/second" true
 cmp -s "$tmp/first/manifest.json" "$tmp/second/manifest.json" || fail "the cached manifest differs from the baked one"
 stop_container "$run_id-a"
 
-# The caches outlive the container: a new one on the same volumes serves the result from its
+# The caches outlive the container: a new one on the same volume serves the result from its
 # cache and finds PoCL's kernels compiled.
 start_container "$run_id-b"
 bake "$tmp/third" true
-"$PB_DOCKER" exec "$run_id-b" sh -c 'test -n "$(ls -A /var/cache/pocl)"' || fail "PoCL's kernel cache volume is empty"
+"$PB_DOCKER" exec "$run_id-b" sh -c 'test -n "$(ls -A /var/cache/probebake/pocl)"' ||
+  fail "PoCL's kernel cache (the volume's pocl/ folder) is empty"
 for c in "$run_id-a" "$run_id-b"; do
   log "$c: $("$PB_DOCKER" logs "$c" 2>&1 | grep -m1 '"opencl ready"' | sed 's/.*"build_ms":\([0-9.]*\).*/kernel build \1 ms/')"
 done
