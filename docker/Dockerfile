@@ -66,7 +66,8 @@ RUN set -eu; \
 
 # The runtime packages: the package of every shared library ldd resolves for the two binaries,
 # with the version they were linked against (name=version), so the list follows the binaries
-# and cannot drift. A library no package owns fails the build.
+# and cannot drift. A library no package owns fails the build. The list is alone in its folder:
+# the runtime stage mounts only it, so its apt layer stays cached while only the code changes.
 RUN set -eu; \
     for bin in /out/bin/probebaked /out/bin/probebake; do \
       if ldd "$bin" | grep -q 'not found'; then ldd "$bin"; exit 1; fi; \
@@ -80,9 +81,10 @@ RUN set -eu; \
       [ -n "$owner" ] || { echo "no package owns $lib" >&2; exit 1; }; \
       echo "$owner"; \
     done < /out/libs | sort -u > /out/lib-packages; \
+    mkdir -p /out/packages; \
     while read -r pkg; do dpkg-query -W -f='${Package}=${Version}\n' "$pkg"; done \
-      < /out/lib-packages > /out/runtime-packages; \
-    echo "runtime packages:"; cat /out/runtime-packages
+      < /out/lib-packages > /out/packages/runtime; \
+    echo "runtime packages:"; cat /out/packages/runtime
 
 ############################################################################################
 # Runtime stage: the library packages of the list above, PoCL's ICD (libpocl2 brings clang-15
@@ -96,10 +98,10 @@ RUN --mount=type=secret,id=apt-sources,target=/etc/apt/sources.list.d/debian.sou
     --mount=type=secret,id=apt-conf,target=/etc/apt/apt.conf.d/99build-host \
     --mount=type=tmpfs,target=/var/lib/apt/lists \
     --mount=type=tmpfs,target=/var/cache/apt \
-    --mount=type=bind,from=build,source=/out,target=/tmp/build-out \
+    --mount=type=bind,from=build,source=/out/packages,target=/tmp/packages \
     set -eu; \
     apt-get update; \
-    apt-get install -y --no-install-recommends $(cat /tmp/build-out/runtime-packages) pocl-opencl-icd; \
+    apt-get install -y --no-install-recommends $(cat /tmp/packages/runtime) pocl-opencl-icd; \
     rm -rf /var/log/apt /var/log/dpkg.log /var/log/alternatives.log /var/cache/debconf/*-old \
            /var/cache/ldconfig/aux-cache /var/lib/dpkg/*-old; \
     echo 'probebake:x:10001:10001:probebaked:/var/lib/probebake:/usr/sbin/nologin' >> /etc/passwd; \
