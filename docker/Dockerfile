@@ -55,14 +55,12 @@ COPY tests tests
 COPY bench bench
 # The build writes no time or host into the binaries (the version is the project's, the kernels'
 # digests are of their text); the fixed source path /src keeps __FILE__ the same on every machine.
-ARG SOURCE_DATE_EPOCH=0
 RUN set -eu; \
     cmake -S /src -B /build -DCMAKE_BUILD_TYPE=Release; \
     cmake --build /build -j "$(nproc)" --target probebaked probebake; \
     mkdir -p /out/bin; \
     cp /build/server/probebaked /build/client/cli/probebake /out/bin/; \
-    strip --strip-unneeded /out/bin/probebaked /out/bin/probebake; \
-    touch -d "@${SOURCE_DATE_EPOCH}" /out/bin/probebaked /out/bin/probebake
+    strip --strip-unneeded /out/bin/probebaked /out/bin/probebake
 
 # The runtime packages: the package of every shared library ldd resolves for the two binaries,
 # with the version they were linked against (name=version), so the list follows the binaries
@@ -86,11 +84,16 @@ RUN set -eu; \
       < /out/lib-packages > /out/packages/runtime; \
     echo "runtime packages:"; cat /out/packages/runtime
 
+# The binaries' mtime: the last commit's time (docker/build.sh passes it). Declared only here, so
+# a new commit that changes no source reuses the compiled layers above.
+ARG SOURCE_DATE_EPOCH=0
+RUN touch -d "@${SOURCE_DATE_EPOCH}" /out/bin/probebaked /out/bin/probebake
+
 ############################################################################################
 # Runtime stage: the library packages of the list above, PoCL's ICD (libpocl2 brings clang-15
 # and the linker PoCL compiles and links kernels with at run time), the binaries, a non-root
 # user (uid 10001, written into passwd and group directly: useradd would stamp today's date into
-# shadow) and the caches on volumes.
+# shadow) and the cache on a volume.
 FROM ${BASE_IMAGE} AS runtime
 ARG DEBIAN_FRONTEND=noninteractive
 RUN --mount=type=secret,id=apt-sources,target=/etc/apt/sources.list.d/debian.sources \
