@@ -114,6 +114,10 @@ pb_docker_down() {
   fi
   wait "$pid" 2>/dev/null || true
   pb_log "stopped dockerd (pid $pid)"
+  # dockerd leaves the host's network namespace bound in its exec root (netns/default).
+  local m
+  while read -r m; do umount -l "$m" 2>/dev/null || true; done < <(
+    awk -v p="$PB_DOCKERD_EXEC_ROOT/" 'index($2, p) == 1 {print $2}' /proc/mounts | sort -r)
   if [[ $PB_DOCKERD_EXEC_ROOT == /tmp/pb-dockerd-exec.* ]]; then rm -rf "$PB_DOCKERD_EXEC_ROOT"; fi
 }
 
