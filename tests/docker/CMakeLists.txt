@@ -1,4 +1,9 @@
-set(PROBEBAKE_DOCKER_STATE /var/tmp/probebake-docker CACHE PATH
+if(DEFINED ENV{PROBEBAKE_DOCKER_STATE})
+  set(_docker_state $ENV{PROBEBAKE_DOCKER_STATE})
+else()
+  set(_docker_state /var/tmp/probebake-docker)
+endif()
+set(PROBEBAKE_DOCKER_STATE ${_docker_state} CACHE PATH
     "Folder of the private Docker daemon the docker tests start (images and build cache)")
 # The probebaked image (docker/): built by docker/build.sh (or $PROBEBAKE_IMAGE, an image already in
 # the daemon), run with host networking on a unix socket, health, two bakes through the host's CLI
