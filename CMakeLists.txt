@@ -29,6 +29,10 @@ if(PROBEBAKE_FUZZ)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
+# The tests and benchmarks (tests/, bench/; GoogleTest and Google Benchmark). OFF builds the
+# product alone: the container image's build stage (docker/Dockerfile).
+option(PROBEBAKE_BUILD_TESTS "Build the tests and benchmarks" ON)
+
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(Dependencies)
 include(EmbedKernels)
@@ -39,5 +43,7 @@ add_subdirectory(proto)
 add_subdirectory(kernels)
 add_subdirectory(server)
 add_subdirectory(client)
-add_subdirectory(tests)
-add_subdirectory(bench)
+if(PROBEBAKE_BUILD_TESTS)
+  add_subdirectory(tests)
+  add_subdirectory(bench)
+endif()

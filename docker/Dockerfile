@@ -25,9 +25,8 @@ ARG BASE_IMAGE=debian:bookworm
 # binaries built. Its last step writes the runtime package list from the binaries themselves.
 FROM ${BASE_IMAGE} AS build
 ARG DEBIAN_FRONTEND=noninteractive
-# scripts/packages.txt minus docker/build-excluded.txt (tools, test and benchmark baselines, the
-# fuzzing toolchain, Blender, node: nothing the two binaries are built from). The configure step
-# finds every package CMake requires, so gtest, benchmark and python3 are installed too.
+# scripts/packages.txt minus docker/build-excluded.txt (tools, tests, test and benchmark baselines,
+# the fuzzing toolchain, Blender, node: nothing the two binaries are built from).
 COPY scripts/packages.txt docker/build-excluded.txt /tmp/packages/
 RUN --mount=type=secret,id=apt-sources,target=/etc/apt/sources.list.d/debian.sources \
     --mount=type=secret,id=apt-list,target=/etc/apt/sources.list \
@@ -43,7 +42,8 @@ RUN --mount=type=secret,id=apt-sources,target=/etc/apt/sources.list.d/debian.sou
     apt-get install -y --no-install-recommends $(cat /tmp/packages/build); \
     rm -rf /tmp/packages
 
-# Only what the configure step reads: the tree below (no build folders, docs or scripts).
+# Only what the configure step reads: the tree below (no tests, benchmarks, build folders, docs or
+# scripts), so a change there reuses the compiled layer.
 WORKDIR /src
 COPY CMakeLists.txt ./
 COPY cmake cmake
@@ -51,12 +51,10 @@ COPY proto proto
 COPY kernels kernels
 COPY server server
 COPY client client
-COPY tests tests
-COPY bench bench
 # The build writes no time or host into the binaries (the version is the project's, the kernels'
 # digests are of their text); the fixed source path /src keeps __FILE__ the same on every machine.
 RUN set -eu; \
-    cmake -S /src -B /build -DCMAKE_BUILD_TYPE=Release; \
+    cmake -S /src -B /build -DCMAKE_BUILD_TYPE=Release -DPROBEBAKE_BUILD_TESTS=OFF; \
     cmake --build /build -j "$(nproc)" --target probebaked probebake; \
     mkdir -p /out/bin; \
     cp /build/server/probebaked /build/client/cli/probebake /out/bin/; \

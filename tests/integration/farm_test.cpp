@@ -197,6 +197,20 @@ class Farm {
     return v;
   }
 
+  // The node running a job, once one does (nullopt after `timeout`).
+  std::optional<std::size_t> WaitForRunningNode(std::chrono::seconds timeout) {
+    std::optional<std::size_t> found;
+    WaitFor(
+        [&] {
+          const std::vector<double> running = PerNode("probebake_jobs_running");
+          for (std::size_t i = 0; i < running.size() && !found; ++i)
+            if (running[i] >= 1) found = i;
+          return found.has_value();
+        },
+        timeout);
+    return found;
+  }
+
   // Restarts node `i` on the port it had, after it stopped.
   void Restart(std::size_t i) {
     Node& n = node(i);
@@ -449,16 +463,11 @@ TEST_F(FarmTest, AKilledNodeCostsOneRetryAndTheSameBytes) {
   const std::vector<double> waits_before = farm_->PerNode("probebake_cache_flight_waits_total");
   ProcessResult result;
   std::thread client([&] { result = Bake(Probe(), spec, farm_->dir() / "kill-out"); });
-  // The node that runs the job.
-  std::optional<std::size_t> victim;
-  ASSERT_TRUE(WaitFor(
-      [&] {
-        const std::vector<double> running = farm_->PerNode("probebake_jobs_running");
-        for (std::size_t i = 0; i < running.size(); ++i)
-          if (running[i] >= 1) victim = i;
-        return victim.has_value();
-      },
-      60s));
+  const std::optional<std::size_t> victim = farm_->WaitForRunningNode(60s);
+  if (!victim) {
+    client.join();
+    FAIL() << "no node ran the job: " << result.err;
+  }
   std::this_thread::sleep_for(300ms);  // well into the bake
   farm_->node(*victim).Signal(SIGKILL);
   const auto killed = Clock::now();
@@ -488,15 +497,11 @@ TEST_F(FarmTest, ADrainingNodeFinishesItsJobsAndNoClientFails) {
       results[i] = Bake(Probe(), spec, farm_->dir() / ("drain-out" + std::to_string(i)));
     });
   }
-  std::optional<std::size_t> drained;
-  ASSERT_TRUE(WaitFor(
-      [&] {
-        const std::vector<double> running = farm_->PerNode("probebake_jobs_running");
-        for (std::size_t i = 0; i < running.size(); ++i)
-          if (running[i] >= 1) drained = i;
-        return drained.has_value();
-      },
-      60s));
+  const std::optional<std::size_t> drained = farm_->WaitForRunningNode(60s);
+  if (!drained) {
+    for (std::thread& t : clients) t.join();
+    FAIL() << "no node ran a job";
+  }
   Node& node = farm_->node(*drained);
   node.Signal(SIGTERM);
   const auto t0 = Clock::now();
