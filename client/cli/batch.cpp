@@ -58,7 +58,6 @@ int RunBatch(const CommonOptions& common, const std::string& batch_path, const B
   // whichever daemon its session reaches); the report keeps the batch file's order. With more
   // than one at a time, each bake's own events are not shown (only the probe_* events).
   const std::size_t count = batch.probes.size();
-  std::vector<nlohmann::json> results(count);
   std::vector<BakeOutcome> outcomes(count);
   std::vector<bool> ran(count, false);
   CommonOptions one = common;
@@ -66,7 +65,7 @@ int RunBatch(const CommonOptions& common, const std::string& batch_path, const B
     one.json = false;
     one.quiet = true;
   }
-  std::mutex mutex;  // guards next, the emitted lines and the stderr lines
+  std::mutex mutex;  // guards next, outcomes, ran and the emitted lines
   std::size_t next = 0;
   const auto worker = [&] {
     for (;;) {
@@ -83,7 +82,14 @@ int RunBatch(const CommonOptions& common, const std::string& batch_path, const B
       BakeOptions bake = each;
       bake.probe = p.file;
       bake.out = (fs::path(out) / p.name).string();
-      const BakeOutcome o = BakeWithSpec(one, bake, spec, interrupt);
+      BakeOutcome o;
+      try {
+        o = BakeWithSpec(one, bake, spec, interrupt);
+      } catch (const std::exception& e) {  // never out of a worker thread
+        o.exit_code = contract::kExitInternal;
+        o.code_name = "INTERNAL";
+        o.message = e.what();
+      }
       std::lock_guard lock(mutex);
       outcomes[i] = o;
       ran[i] = true;

@@ -77,7 +77,8 @@ bool SafeOutputName(const std::string& name) {
 // download from a daemon that went away is retried like the bake).
 struct WriteResult {
   int exit_code = contract::kExitOk;
-  grpc::Status status;       // the download's failure, if that was it
+  grpc::Status status;       // the download's (or the outputs list's) failure, if that was it
+  bool from_download = false;  // `status` is a GetBlob's: the daemon may have gone away
   std::string io_error;      // a local I/O failure's message
 };
 
@@ -108,6 +109,7 @@ WriteResult WriteOutputs(v1::ProbeBake::Stub& stub, const v1::Done& done, const 
     });
   } catch (const StatusError& e) {
     w.status = e.status();
+    w.from_download = true;
     w.exit_code = contract::ExitCodeForStatus(w.status.error_code());
   } catch (const contract::OutputFolderError& e) {
     w.io_error = e.what();
@@ -262,16 +264,25 @@ std::optional<Retry> RetryReason(const StreamResult& r, const WriteResult* writt
     return std::string(contract::StatusCodeName(s.error_code())) + ": " + s.error_message();
   };
   if (written) {
-    if (written->status.error_code() == grpc::StatusCode::UNAVAILABLE ||
-        written->status.error_code() == grpc::StatusCode::NOT_FOUND)
+    // A download cut off by a daemon that died or stopped: a proxy's reset (INTERNAL, UNKNOWN),
+    // the server's cancel as it stopped (CANCELLED), or the blob gone with it (NOT_FOUND).
+    const grpc::StatusCode c = written->status.error_code();
+    if (written->from_download &&
+        (c == grpc::StatusCode::UNAVAILABLE || c == grpc::StatusCode::NOT_FOUND ||
+         c == grpc::StatusCode::INTERNAL || c == grpc::StatusCode::UNKNOWN ||
+         c == grpc::StatusCode::CANCELLED))
       return Retry{"the outputs could not be fetched (" + describe(written->status) + ")"};
     return std::nullopt;
   }
   if (r.failed) {
-    if (r.failed->code() == static_cast<int>(grpc::StatusCode::UNAVAILABLE))
-      return Retry{"the server handed the job back (UNAVAILABLE: " + r.failed->message() + ")",
-                   true};
-    return std::nullopt;
+    if (r.failed->code() != static_cast<int>(grpc::StatusCode::UNAVAILABLE)) return std::nullopt;
+    // A running job cancelled by its daemon's shutdown lost its work (engine error "cancelled");
+    // a queued one handed back had not started.
+    const bool started = !r.failed->engine_error().empty();
+    return Retry{(started ? "the server stopped the job (UNAVAILABLE: "
+                          : "the server handed the job back (UNAVAILABLE: ") +
+                     r.failed->message() + ")",
+                 !started};
   }
   if (r.done || r.status.ok()) return std::nullopt;
   switch (r.status.error_code()) {
@@ -292,7 +303,7 @@ std::optional<Retry> RetryReason(const StreamResult& r, const WriteResult* writt
   }
 }
 
-// Attempts a bake makes when daemons refuse it before baking (Retry::refused).
+// How many times a bake is asked again when daemons refuse it before baking (Retry::refused).
 constexpr int kRefusedAttempts = 10;
 
 }  // namespace
@@ -392,7 +403,7 @@ BakeOutcome BakeWithSpec(const CommonOptions& common, const BakeOptions& options
     if (r.done && r.status.ok()) written = WriteOutputs(*stub, *r.done, options.out);
     retry = RetryReason(r, written ? &*written : nullptr);
     const bool past_deadline = deadline && std::chrono::system_clock::now() >= *deadline;
-    const bool budget = retry && (retry->refused ? refusals + 1 < kRefusedAttempts && attempts > 1
+    const bool budget = retry && (retry->refused ? refusals < kRefusedAttempts && attempts > 1
                                                  : attempt < attempts);
     if (!retry || !budget || past_deadline)
       return Finish(*stub, r, options.out, written ? &*written : nullptr);
@@ -405,7 +416,17 @@ BakeOutcome BakeWithSpec(const CommonOptions& common, const BakeOptions& options
       std::fprintf(stderr, "probebake: %s; baking again (attempt %d of %d)\n",
                    retry->reason.c_str(), attempt, attempts);
     }
-    std::this_thread::sleep_for(std::chrono::milliseconds(std::min(1000, 100 * (refusals + attempt))));
+    const auto resume = std::chrono::steady_clock::now() +
+                        std::chrono::milliseconds(std::min(1000, 100 * (refusals + attempt)));
+    while (std::chrono::steady_clock::now() < resume && !interrupt.interrupted())
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    if (interrupt.interrupted()) {
+      std::fprintf(stderr, "probebake: interrupted\n");
+      outcome.code_name = "CANCELLED";
+      outcome.message = "interrupted";
+      outcome.exit_code = contract::kExitCancelled;
+      return outcome;
+    }
   }
 }
 

@@ -99,6 +99,11 @@ CachedBakeResult CachedBake::Run(CachedBakeRequest request, BakeEngine& engine,
     for (;;) {
       Flight flight = shared->TryLease(key);
       if (flight.state != Flight::State::kBusy) {
+        // The holder before us may have stored the result and let go between our lookup and
+        // our lease: look once more, now that no other daemon can start the bake.
+        if (flight.state == Flight::State::kHeld && shared->Has(key)) {
+          if (auto hit = Hit(key, request.use_cache)) return std::move(*hit);
+        }
         lease = std::move(flight.lease);
         break;
       }

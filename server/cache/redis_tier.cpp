@@ -250,8 +250,17 @@ class RedisTier::Lease final : public FlightLease {
       const auto period = std::max(std::chrono::milliseconds(1), tier_.options_.lease / 3);
       while (!cv_.wait_for(lock, period, [&] { return stop_; })) {
         lock.unlock();
-        tier_.RenewLease(key_, token_);
+        const bool kept = tier_.RenewLease(key_, token_);
         lock.lock();
+        // Lost (expired while Redis did not answer, or taken over): say so once and stop.
+        if (!kept && tier_.available()) {
+          if (tier_.log_)
+            tier_.log_(true,
+                       "a bake's lease expired before it was renewed; another daemon may bake the "
+                       "key too",
+                       key_);
+          return;
+        }
       }
     });
   }
@@ -300,9 +309,6 @@ bool RedisTier::RenewLease(const std::string& lease_key, const std::string& toke
     const std::string ms = std::to_string(options_.lease.count());
     const RedisReply reply = leaser_.Command({"EVAL", kRenewScript, "1", lease_key, token, ms});
     Succeeded();
-    if (reply.integer != 1 && log_)
-      log_(true, "a bake's lease expired before it was renewed; another daemon may bake the key too",
-           lease_key);
     return reply.integer == 1;
   } catch (const RedisError& e) {
     Failed(e);
@@ -337,8 +343,10 @@ bool RedisTier::Has(const std::string& key) {
 bool RedisTier::StoreNow(const std::string& key, const std::vector<CachedFile>& files) {
   const std::uint64_t before = counters_.shared_stored.load();
   {
-    std::lock_guard lock(lease_mutex_);
-    Write(leaser_, Pending{key, files});
+    // On the reader's connection: the lease connection stays free for the renewals, which must
+    // not wait behind a write of many megabytes.
+    std::lock_guard lock(read_mutex_);
+    Write(reader_, Pending{key, files});
   }
   return counters_.shared_stored.load() > before;
 }

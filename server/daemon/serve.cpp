@@ -275,7 +275,7 @@ void ShutDown(const ServeConfig& config, grpc::Server& server, service::Schedule
   }
   // A client that got its Done event fetches the outputs next, in calls of their own.
   const auto finished = service::Clock::now();
-  while (service::Clock::now() < end_of_grace &&
+  while (reason != "idle" && service::Clock::now() < end_of_grace &&
          service::Clock::now() - std::max(service.last_fetch(), finished) < kFetchQuiet) {
     std::this_thread::sleep_for(std::chrono::milliseconds(50));
   }

@@ -277,7 +277,8 @@ void CheckConfig(const ServeConfig& c) {
   if (c.redis_queue < 1 || c.redis_queue > 100000) {
     Bad(s, "redis_queue", std::to_string(c.redis_queue) + " is outside [1, 100000]");
   }
-  if (c.redis_lease_seconds > 0 && c.redis_lease_seconds * 1000 < 3.0 * c.redis_timeout_ms) {
+  if (!c.redis.empty() && c.redis_lease_seconds > 0 &&
+      c.redis_lease_seconds * 1000 < 3.0 * c.redis_timeout_ms) {
     Bad(s, "redis_lease_seconds",
         "must be 0 or at least three times redis_timeout_ms (a renewal is sent every third of it)");
   }

@@ -339,9 +339,10 @@ int RetryLines(const std::string& err) {
 }
 
 TEST_F(FarmTest, BakesThroughTheBalancerSpreadOverTheNodes) {
-  // Sessions are random, so which node a bake reaches is too: bake distinct keys until every node
-  // has baked one. Each bake reaches a given node with probability about 1/3, so 60 bakes leave a
-  // node without work with probability 3 (2/3)^60 < 1e-10.
+  // A bake's session is a digest of what it bakes, and the nodes' ports are picked anew each run,
+  // so which node a bake reaches is as good as random: bake distinct keys until every node has
+  // baked one. Each reaches a given node with probability about 1/3, so 60 bakes leave a node
+  // without work with probability 3 (2/3)^60 < 1e-10.
   const std::vector<double> before = farm_->PerNode("probebake_bakes_total");
   int bakes = 0;
   std::vector<double> done;
@@ -434,12 +435,23 @@ TEST_F(FarmTest, IdenticalBakesOnSeveralNodesAtOnceBakeOnce) {
               Folder(farm_->dir() / "flight0"));
 
   clients.clear();
+  const std::vector<double> hits_before = farm_->PerNode("probebake_cache_hits_total");
+  const std::vector<double> attached_before = farm_->PerNode("probebake_jobs_attached_total");
   for (int i = 0; i < 3; ++i) {
     clients.emplace_back([&, i] {
       results[i] = Bake(Probe(), spec, farm_->dir() / ("flight-lb" + std::to_string(i)));
     });
   }
   for (std::thread& t : clients) t.join();
+  // One node took all three (a hit each, or a hit joined by the others).
+  const std::vector<double> served =
+      Minus(farm_->PerNode("probebake_cache_hits_total"), hits_before);
+  const std::vector<double> attached =
+      Minus(farm_->PerNode("probebake_jobs_attached_total"), attached_before);
+  std::size_t nodes_used = 0;
+  for (std::size_t i = 0; i < served.size(); ++i) nodes_used += served[i] + attached[i] > 0;
+  EXPECT_EQ(nodes_used, 1u) << "hits " << Show(served) << ", attached " << Show(attached);
+  EXPECT_EQ(Sum(served) + Sum(attached), 3);
   for (int i = 0; i < 3; ++i) {
     ASSERT_EQ(results[i].exit_code, 0) << results[i].err;
     EXPECT_EQ(Folder(farm_->dir() / ("flight-lb" + std::to_string(i))),

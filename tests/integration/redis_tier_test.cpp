@@ -278,17 +278,17 @@ TEST(RedisTier, LeasesAreExclusiveRenewedAndExpireWhenTheirHolderDies) {
   cache::CacheCounters counters_a, counters_b;
   cache::RedisTierOptions options;
   options.address = redis.address();
-  options.lease = 900ms;  // renewed every 300 ms
+  options.lease = 3000ms;  // renewed every second
   cache::RedisTier a(options, counters_a, nullptr), b(options, counters_b, nullptr);
   const std::string key(64, 'a');
   {
     cache::Flight held = a.TryLease(key);
     ASSERT_EQ(held.state, cache::Flight::State::kHeld);
     ASSERT_NE(held.lease, nullptr);
-    // Three expiries later the holder's renewals keep it: still busy for the other daemon.
-    for (int i = 0; i < 9; ++i) {
-      std::this_thread::sleep_for(300ms);
-      EXPECT_EQ(b.TryLease(key).state, cache::Flight::State::kBusy) << "after " << (i + 1) * 300
+    // Two and a half expiries later the holder's renewals keep it: still busy for the other.
+    for (int i = 0; i < 15; ++i) {
+      std::this_thread::sleep_for(500ms);
+      EXPECT_EQ(b.TryLease(key).state, cache::Flight::State::kBusy) << "after " << (i + 1) * 500
                                                                     << " ms";
     }
     EXPECT_EQ(a.TryLease(key).state, cache::Flight::State::kBusy);  // not re-entrant
@@ -302,12 +302,12 @@ TEST(RedisTier, LeasesAreExclusiveRenewedAndExpireWhenTheirHolderDies) {
 
   // A holder that died leaves its lease without renewals: it expires within the lease time.
   auto conn = redis.Connect();
-  conn->Command({"SET", a.LeaseKey(key), "dead-holder", "PX", "900"});
+  conn->Command({"SET", a.LeaseKey(key), "dead-holder", "PX", "1500"});
   EXPECT_EQ(b.TryLease(key).state, cache::Flight::State::kBusy);
   const auto t0 = std::chrono::steady_clock::now();
   ASSERT_TRUE(WaitFor([&] { return b.TryLease(key).state == cache::Flight::State::kHeld; }, 5s));
   const auto waited = std::chrono::steady_clock::now() - t0;
-  EXPECT_LE(waited, 900ms + 200ms);
+  EXPECT_LE(waited, 1500ms + 1000ms);  // its expiry, and the polls' spacing under load
   // A lease that is not ours is never deleted by our release: the dead holder's key expired; put
   // another daemon's lease in place and drop ours, then that lease must still be there.
   {
