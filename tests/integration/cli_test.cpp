@@ -402,5 +402,19 @@ TEST_F(CliTest, ServeConfigFromTheEnvironmentAndHealth) {
   EXPECT_NE(r.err.find(socket), std::string::npos) << r.err;
 }
 
+TEST_F(CliTest, RetriesAndJobsFlagsAreChecked) {
+  // --jobs belongs to --batch; --retries is 0..10. Each misuse is a usage error (exit 2) before
+  // anything is read or sent.
+  WriteFile(work_ / "spec.json", kSmallSpec);
+  const std::string probe = work_ / "missing.exr";
+  ProcessResult r = RunProcess({PROBEBAKE_BIN, "bake", probe, "--spec", work_ / "spec.json",
+                                "--out", work_ / "out", "--jobs", "2"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--jobs is for --batch"), std::string::npos) << r.err;
+  r = RunProcess({PROBEBAKE_BIN, "bake", probe, "--spec", work_ / "spec.json", "--out",
+                  work_ / "out", "--retries", "11"});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+}
+
 }  // namespace
 }  // namespace probebake::it
