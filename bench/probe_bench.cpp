@@ -51,13 +51,18 @@ struct Options {
   int runs = 5;
   std::size_t samples = 256;
   std::string cmgen = "/usr/bin/cmgen";
-  std::vector<int> cmgen_samples = {1024, 4096};
+  std::vector<int> cmgen_samples = {256, 512, 1024, 2048, 4096};
   std::string cache_dir;
   unsigned threads = 0;
   bool startup_only = false;
   bool skip_startup = false;
   bool phong = false;                 // --phong: the Phong family table (phong_bench.h)
   std::vector<int> phong_faces = {32, 64};
+  std::vector<double> budgets = {1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2};
+  std::vector<int> face_sizes;     // --face-sizes: cost against face size
+  bool brute_force = false;        // --brute-force: the brute_force profile too (~15 s a probe)
+  std::string csv;                 // --csv FILE: every row of the run
+  bool bake_only = false;          // --bake-only: our bakes alone, no baselines (profiling)
 };
 
 // cmgen's level roughness (Filament tools/cmgen, lodToPerceptualRoughness): level i of L has
@@ -236,133 +241,270 @@ void MeasureStartup(const char* self) {
   fs::remove_all(dir);
 }
 
-void BenchProbe(const Options& o, const std::string& path, opencl::Runtime& rt, Executor& ex) {
+// The bench's job at face `face`: GGX levels face, face/2, ... min_size with cmgen's roughness per
+// level (so both filter the same lobes), irradiance 32, SH 3, default profiles; `tolerance` (> 0)
+// is the budget of both hierarchical outputs.
+Job ChainJob(int face, int min_size, double tolerance, Profile profile = Profile::kDefault) {
+  int levels = 0;
+  for (int s = face; s >= min_size; s /= 2) ++levels;
+  Job job;
+  job.irradiance = IrradianceJob{};
+  job.sh = ShJob{};
+  job.specular = SpecularJob{};
+  job.specular->profile = profile;
+  if (tolerance > 0) {
+    job.irradiance->tolerance = tolerance;
+    job.specular->tolerance = tolerance;
+  }
+  for (int i = 0; i < levels; ++i) {
+    SpecularLevelJob l;
+    l.roughness = CmgenRoughness(i, levels);
+    l.size = face >> i;
+    job.specular->levels.push_back(l);
+  }
+  return job;
+}
+
+// Wall times of `runs` warm bakes (after one first bake); returns the median, the last result in
+// *result.
+double TimeBake(const Probe& probe, const Job& job, EngineContext& context, int runs,
+                BakeResult* result, double* first_ms = nullptr) {
+  NullJobControl control;
+  std::vector<double> walls;
+  for (int run = 0; run <= runs; ++run) {
+    const auto t0 = Clock::now();
+    *result = Bake(probe, job, context, control);
+    walls.push_back(MsSince(t0));
+  }
+  if (first_ms) *first_ms = walls.front();
+  std::vector<double> warm(walls.begin() + (runs > 0 ? 1 : 0), walls.end());
+  std::sort(warm.begin(), warm.end());
+  return warm[warm.size() / 2];
+}
+
+// One CSV row per (probe, method, parameter): bake time and the measured error of every level
+// against the float64 reference samples, its worst level, and irradiance (empty when none).
+struct Row {
+  std::string probe, method;
+  double param = 0, ms = 0;
+  std::vector<double> level_err = {};  // filtered levels in order (the mirror level left out)
+  double irradiance_err = -1;
+  double Worst() const {
+    double w = 0;
+    for (double e : level_err) w = std::max(w, e);
+    return w;
+  }
+};
+
+void WriteRows(const std::string& path, const std::vector<Row>& rows) {
+  if (path.empty()) return;
+  FILE* f = std::fopen(path.c_str(), "w");
+  if (!f) {
+    std::fprintf(stderr, "probebake_bench: cannot write %s\n", path.c_str());
+    return;
+  }
+  std::fprintf(f, "probe,method,param,ms,worst_level_err,irradiance_err,level_errs\n");
+  for (const Row& r : rows) {
+    std::fprintf(f, "%s,%s,%g,%.3f,%.4e,", r.probe.c_str(), r.method.c_str(), r.param, r.ms,
+                 r.Worst());
+    if (r.irradiance_err >= 0) std::fprintf(f, "%.4e", r.irradiance_err);
+    std::fprintf(f, ",");
+    for (std::size_t k = 0; k < r.level_err.size(); ++k)
+      std::fprintf(f, "%s%.4e", k ? " " : "", r.level_err[k]);
+    std::fprintf(f, "\n");
+  }
+  std::fclose(f);
+}
+
+void BenchProbe(const Options& o, const std::string& path, opencl::Runtime& rt, Executor& ex,
+                std::vector<Row>& rows) {
   auto t0 = Clock::now();
   InputOptions io;
   io.face_size = o.face;
   const Probe probe = LoadProbe(ReadFileBytes(path, {}), io, {}, path);
   const double load_ms = MsSince(t0);
-
-  // The job: GGX levels face, face/2, ... min_size with cmgen's roughness per level (so both
-  // filter the same lobes), irradiance 32, SH 3, default profiles.
-  int levels = 0;
-  for (int s = o.face; s >= o.min_size; s /= 2) ++levels;
-  Job job;
-  job.irradiance = IrradianceJob{};
-  job.sh = ShJob{};
-  job.specular = SpecularJob{};
-  for (int i = 0; i < levels; ++i) {
-    SpecularLevelJob l;
-    l.roughness = CmgenRoughness(i, levels);
-    l.size = o.face >> i;
-    job.specular->levels.push_back(l);
-  }
-  NullJobControl control;
+  const std::string name = fs::path(path).stem().string();
   EngineContext context{ex, IdentityFor(&rt), &rt};
-  std::vector<double> walls;
-  BakeResult result;
-  for (int run = 0; run <= o.runs; ++run) {
-    t0 = Clock::now();
-    result = Bake(probe, job, context, control);
-    walls.push_back(MsSince(t0));
-  }
-  const double first = walls.front();
-  std::vector<double> warm(walls.begin() + 1, walls.end());
-  std::sort(warm.begin(), warm.end());
-  std::printf("\n== %s: face %d (load + lat-long resample %.0f ms)\n",
-              fs::path(path).filename().c_str(), probe.cube.size, load_ms);
-  std::printf(
-      "bake, default profiles on %s: first %.0f ms, warm min %.0f ms, median %.0f ms (%d runs)\n",
-      rt.device_name().c_str(), first, warm.front(), warm[warm.size() / 2], o.runs);
-  std::printf("  stages of the last run (ms):");
-  for (const auto& [k, v] : result.timings_ms) std::printf(" %s %.0f", k.c_str(), v);
-  std::printf("\n");
+  NullJobControl control;
+  std::printf("\n== %s: face %d (load + lat-long resample %.0f ms) on %s\n",
+              fs::path(path).filename().c_str(), probe.cube.size, load_ms,
+              rt.device_name().c_str());
 
-  // Per-level breakdown, the float64 reference on samples, cmgen.
+  if (o.bake_only) {
+    // Only our bakes: their times and stage breakdown (for profiling).
+    for (double budget : o.budgets) {
+      BakeResult result;
+      double first = 0;
+      const double ms = TimeBake(probe, ChainJob(o.face, o.min_size, budget), context, o.runs,
+                                 &result, &first);
+      std::printf("budget %-8.0e bake median %6.1f ms (first %.0f), stages of the last:", budget,
+                  ms, first);
+      for (const auto& [k, v] : result.timings_ms) std::printf(" %s %.1f", k.c_str(), v);
+      std::printf("\n");
+    }
+    return;
+  }
+  // The float64 reference on samples of every filtered level and the irradiance map.
   const SourceTexels src = MakeSourceTexels(probe.cube);
-  std::map<int, std::vector<CubeMap>> cmgen;
-  std::map<int, double> cmgen_ms;
+  const Job chain = ChainJob(o.face, o.min_size, 0);
+  std::vector<Sample> samples;
+  std::vector<double> alphas;
+  std::vector<int> sizes;
+  double total_ref_s = 0;
+  for (std::size_t i = 0; i < chain.specular->levels.size(); ++i) {
+    const double r = *chain.specular->levels[i].roughness;
+    if (r == 0.0) continue;
+    const int size = *chain.specular->levels[i].size;
+    samples.push_back(ReferenceSample(src, ReferenceLobe{ReferenceKernel::kGgx, 0.0, r * r}, size,
+                                      o.samples, ex));
+    total_ref_s +=
+        samples.back().ms / 1000.0 * (6.0 * size * size) /
+        static_cast<double>(samples.back().texels.size());
+    alphas.push_back(r * r);
+    sizes.push_back(size);
+  }
+  const Sample irr = ReferenceSample(src, ReferenceLobe{ReferenceKernel::kCosine},
+                                     kDefaultIrradianceSize, o.samples, ex);
+  total_ref_s += irr.ms / 1000.0 * 6.0 * kDefaultIrradianceSize * kDefaultIrradianceSize /
+                 static_cast<double>(irr.texels.size());
+  const auto score = [&](const BakeResult& result, Row& row) {
+    std::size_t k = 0;
+    for (const SpecularLevelResult& l : result.specular) {
+      if (l.kernel.type == LevelKernel::Type::kMirror) continue;
+      row.level_err.push_back(RelRms(l.cube, samples[k++]));
+    }
+    if (result.irradiance) row.irradiance_err = RelRms(*result.irradiance, irr);
+  };
+
+  // Our bake per budget.
+  std::printf("budget   | bake median first | worst level | per filtered level (rel. RMS vs float64)"
+              "            | irradiance | plans tried, manifest value / predicted of the worst\n");
+  for (double budget : o.budgets) {
+    BakeResult result;
+    double first = 0;
+    Row row{name, "hierarchical", budget};
+    row.ms = TimeBake(probe, ChainJob(o.face, o.min_size, budget), context, o.runs, &result,
+                      &first);
+    score(result, row);
+    rows.push_back(row);
+    double value = 0, predicted = 0;
+    for (const SpecularLevelResult& l : result.specular) {
+      if (!l.error_estimate) continue;
+      if (l.error_estimate->value.value_or(0) >= value) {
+        value = l.error_estimate->value.value_or(0);
+        predicted = l.error_estimate->predicted.value_or(0);
+      }
+    }
+    std::printf("%-8.0e | %6.0f ms %5.0f ms | %10.2e  |", budget, row.ms, first, row.Worst());
+    for (double e : row.level_err) std::printf(" %8.2e", e);
+    std::printf(" | %9.2e | ", row.irradiance_err);
+    for (const SpecularLevelResult& l : result.specular)
+      if (l.error_estimate) std::printf("%d", l.error_estimate->attempts);
+    std::printf(" %d, %.2e / %.2e\n", result.irradiance_error ? result.irradiance_error->attempts : 0,
+                value, predicted);
+    std::fflush(stdout);
+  }
+  if (o.brute_force) {
+    BakeResult result;
+    Row row{name, "brute_force", 0};
+    row.ms = TimeBake(probe, ChainJob(o.face, o.min_size, 0, Profile::kBruteForce), context, 0,
+                      &result);
+    score(result, row);
+    rows.push_back(row);
+    std::printf("brute_force (specular; irradiance hierarchical): %.0f ms, worst level %.2e\n",
+                row.ms, row.Worst());
+  }
+  {
+    Row row{name, "reference", 0};
+    row.ms = total_ref_s * 1000.0;
+    rows.push_back(row);
+    std::printf("float64 reference (all levels and irradiance, extrapolated from %zu samples per "
+                "output): %.1f s\n",
+                o.samples, total_ref_s);
+  }
+  // cmgen at each sample count, same cube, same levels.
   for (int k : o.cmgen_samples) {
     if (o.cmgen.empty()) break;
-    cmgen[k] =
+    double ms = 0;
+    const std::vector<CubeMap> c =
         RunCmgen(o, probe.cube, o.min_size, k,
                  fs::temp_directory_path() / ("probebake-bench-cmgen-" + std::to_string(getpid())),
-                 &cmgen_ms[k]);
+                 &ms);
+    Row row{name, "cmgen", static_cast<double>(k), ms};
+    std::size_t n = 0;
+    for (std::size_t i = 1; i < c.size() && n < samples.size(); ++i, ++n) {
+      if (c[i].size != sizes[n]) break;
+      row.level_err.push_back(RelRms(c[i], samples[n]));
+    }
+    if (row.level_err.size() != samples.size()) continue;
+    rows.push_back(row);
+    std::printf("cmgen %-5d samples   | %6.0f ms          | %10.2e  |", k, ms, row.Worst());
+    for (double e : row.level_err) std::printf(" %8.2e", e);
+    std::printf("\n");
   }
+
+  // Where the time goes at the default budget: each GGX level alone.
   opencl::DeviceSource device(rt, probe.cube, ex, false);
   device.Pyramid();
-  std::printf("  pyramid %.0f ms\n", device.pyramid_ms());
-  std::printf("%5s %5s %6s | %8s %8s %8s %7s %9s %6s | %10s | ", "level", "size", "rough",
-              "ours ms", "plan ms", "kern ms", "Gpairs", "GFLOP/s", "MB", "ours err");
-  for (int k : o.cmgen_samples) std::printf("cmgen%-5d err  ratio | ", k);
-  std::printf("ref est. s  ratio\n");
-  double total_ref_s = 0, total_ours_ms = 0;
-  for (int i = 0; i < levels; ++i) {
-    const SpecularLevelJob& l = result.job.specular->levels[i];
-    const CubeMap& ours = result.specular[i].cube;
-    const int size = *l.size;
-    if (l.kernel.type == LevelKernel::Type::kMirror) {
-      std::printf("%5d %5d %6.3f | mirror level: the source itself\n", i, size, 0.0);
-      continue;
-    }
+  std::printf("default budget %.0e, per level (pyramid %.0f ms, built once per bake):\n",
+              kDefaultSpecularTolerance, device.pyramid_ms());
+  std::printf("%5s %6s | %8s %8s %8s %7s %9s %6s | %4s %7s\n", "size", "rough", "ms", "plan ms",
+              "kern ms", "Gpairs", "GFLOP/s", "MB", "m0", "opening");
+  for (std::size_t i = 0; i < alphas.size(); ++i) {
+    const opencl::GgxBudgetPlan plan =
+        opencl::GgxPlanForTolerance(kDefaultSpecularTolerance, alphas[i], probe.cube.size);
     opencl::FilterStats st;
     t0 = Clock::now();
-    const CubeMap again =
-        opencl::GgxGather(device, l.kernel.alpha, size, opencl::GgxPlanOptions{}, control, &st);
+    opencl::GgxGather(device, alphas[i], sizes[i], plan.options, control, &st);
     const double ms = MsSince(t0);
-    total_ours_ms += ms;
     const double texel_pairs = static_cast<double>(st.texel_pairs);
     const double node_pairs = static_cast<double>(st.pairs - st.texel_pairs);
     const double flops = texel_pairs * kTexelFlops + node_pairs * kNodeFlops;
     // Entries are read once per tile (16 lanes): 32 bytes per texel, 48 per node, plus the list.
     const double mb = (texel_pairs * 32.0 + node_pairs * 48.0) / 16.0 / 1e6;
-    const ReferenceLobe lobe{ReferenceKernel::kGgx, 0.0, l.kernel.alpha};
-    const Sample s = ReferenceSample(src, lobe, size, o.samples, ex);
-    const double ref_s = s.ms / 1000.0 * (6.0 * size * size) / static_cast<double>(s.texels.size());
-    total_ref_s += ref_s;
-    const double err = RelRms(ours, s);
-    std::printf("%5d %5d %6.3f | %8.1f %8.1f %8.1f %7.3f %9.1f %6.0f | %10.2e | ", i, size,
-                l.kernel.roughness, ms, st.plan_ms, st.kernel_ms, (texel_pairs + node_pairs) / 1e9,
-                flops / (st.kernel_ms * 1e6), mb, err);
-    for (int k : o.cmgen_samples) {
-      const auto& c = cmgen[k];
-      if (static_cast<int>(c.size()) > i && c[i].size == size) {
-        const double ce = RelRms(c[i], s);
-        std::printf("%10.2e %6.0fx | ", ce, ce / err);
-      } else {
-        std::printf("%10s %7s | ", "-", "-");
-      }
-    }
-    std::printf("%9.1f %6.0fx\n", ref_s, ref_s * 1000.0 / ms);
+    std::printf("%5d %6.3f | %8.1f %8.1f %8.1f %7.3f %9.1f %6.0f | %4d %7.2f\n", sizes[i],
+                std::sqrt(alphas[i]), ms, st.plan_ms, st.kernel_ms,
+                (texel_pairs + node_pairs) / 1e9, flops / (st.kernel_ms * 1e6), mb,
+                plan.finest_level, plan.options.opening);
   }
-  // Irradiance and SH against the reference.
-  {
-    const Sample s = ReferenceSample(src, ReferenceLobe{ReferenceKernel::kCosine},
-                                     result.irradiance->size, o.samples, ex);
-    std::printf(
-        "irradiance %d: %.0f ms, relative RMS %.2e vs reference (sample of %zu; reference est. "
-        "%.1f s)\n",
-        result.irradiance->size, result.timings_ms["irradiance"], RelRms(*result.irradiance, s),
-        s.texels.size(),
-        s.ms / 1000.0 * 6.0 * result.irradiance->size * result.irradiance->size /
-            static_cast<double>(s.texels.size()));
-    t0 = Clock::now();
-    const ShCoefficients ref = ReferenceShProject(src, result.sh->order, ex);
-    const double ref_ms = MsSince(t0);
-    double worst = 0;
-    for (std::size_t k = 0; k < ref.c.size(); ++k)
-      for (int c = 0; c < 3; ++c)
-        worst = std::max(worst, std::abs(ref.c[k][c] - result.sh->c[k][c]) / std::abs(ref.c[0][c]));
-    std::printf(
-        "sh order %d: %.0f ms, max |error| / L00 %.2e vs reference (reference %.0f ms on the "
-        "CPU)\n",
-        result.sh->order, result.timings_ms["sh"], worst, ref_ms);
+}
+
+// Cost against face size: the bench's chain at the default budget for each face size.
+void BenchFaceSizes(const Options& o, const std::string& path, opencl::Runtime& rt, Executor& ex,
+                    std::vector<Row>& rows) {
+  EngineContext context{ex, IdentityFor(&rt), &rt};
+  const std::string name = fs::path(path).stem().string();
+  std::vector<double> lx, ly;
+  std::printf("\n== %s: the chain at the default budgets against face size\n", name.c_str());
+  for (int face : o.face_sizes) {
+    InputOptions io;
+    io.face_size = face;
+    const Probe probe = LoadProbe(ReadFileBytes(path, {}), io, {}, path);
+    BakeResult result;
+    Row row{name, "face_size", static_cast<double>(face)};
+    row.ms = TimeBake(probe, ChainJob(face, o.min_size, 0), context, std::max(1, o.runs / 2),
+                      &result);
+    rows.push_back(row);
+    std::printf("face %5d: %8.0f ms\n", face, row.ms);
+    lx.push_back(std::log(face));
+    ly.push_back(std::log(row.ms));
   }
-  std::printf("specular levels: ours %.0f ms in total vs reference est. %.0f s (%.0fx)",
-              total_ours_ms, total_ref_s, total_ref_s * 1000.0 / total_ours_ms);
-  for (int k : o.cmgen_samples)
-    std::printf("; cmgen %d samples %.0f ms (all %d levels)", k, cmgen_ms[k], levels);
-  std::printf("\n");
+  if (lx.size() >= 2) {
+    // Least-squares slope of log time against log face size over the sizes from 256 up (below,
+    // fixed costs dominate), or all of them when fewer than two are that large.
+    std::vector<double> x, y;
+    for (std::size_t k = 0; k < lx.size(); ++k)
+      if (std::exp(lx[k]) >= 255.0) x.push_back(lx[k]), y.push_back(ly[k]);
+    if (x.size() < 2) x = lx, y = ly;
+    double mx = 0, my = 0;
+    for (std::size_t k = 0; k < x.size(); ++k) mx += x[k], my += y[k];
+    mx /= static_cast<double>(x.size());
+    my /= static_cast<double>(y.size());
+    double sxy = 0, sxx = 0;
+    for (std::size_t k = 0; k < x.size(); ++k)
+      sxy += (x[k] - mx) * (y[k] - my), sxx += (x[k] - mx) * (x[k] - mx);
+    std::printf("fitted growth: time ~ face^%.2f (faces >= 256; texels ~ face^2)\n", sxy / sxx);
+  }
 }
 
 }  // namespace
@@ -418,10 +560,34 @@ int main(int argc, char** argv) {
         p = q == std::string::npos ? v.size() : q + 1;
       }
     }
+    else if (s == "--budgets") {
+      o.budgets.clear();
+      std::string v = next();
+      for (std::size_t p = 0; p < v.size();) {
+        const std::size_t q = v.find(',', p);
+        o.budgets.push_back(std::stod(v.substr(p, q - p)));
+        p = q == std::string::npos ? v.size() : q + 1;
+      }
+    } else if (s == "--face-sizes") {
+      o.face_sizes.clear();
+      std::string v = next();
+      for (std::size_t p = 0; p < v.size();) {
+        const std::size_t q = v.find(',', p);
+        o.face_sizes.push_back(std::stoi(v.substr(p, q - p)));
+        p = q == std::string::npos ? v.size() : q + 1;
+      }
+    } else if (s == "--bake-only")
+      o.bake_only = true;
+    else if (s == "--brute-force")
+      o.brute_force = true;
+    else if (s == "--csv")
+      o.csv = next();
     else if (s == "--help" || s == "-h") {
       std::printf(
           "usage: %s PROBE... [--face 256] [--min-size 8] [--runs 5] [--samples 256]\n"
-          "       [--cmgen /usr/bin/cmgen | --no-cmgen] [--cmgen-samples 1024,4096]\n"
+          "       [--cmgen /usr/bin/cmgen | --no-cmgen] [--cmgen-samples 256,512,1024,2048,4096]\n"
+          "       [--budgets 1e-4,3e-4,1e-3,3e-3,1e-2,3e-2] [--brute-force]\n"
+          "       [--face-sizes 64,128,256,512,1024] [--csv FILE] [--bake-only]\n"
           "       [--cache-dir DIR] [--threads N] [--skip-startup]\n"
           "       [--phong [--phong-faces 32,64]]  (Phong family table, bench/phong_bench.h)\n",
           argv[0]);
@@ -446,7 +612,10 @@ int main(int argc, char** argv) {
       o.cmgen.clear();
       o.cmgen_samples.clear();
     }
-    for (const std::string& p : o.probes) BenchProbe(o, p, rt, ex);
+    std::vector<Row> rows;
+    for (const std::string& p : o.probes) BenchProbe(o, p, rt, ex, rows);
+    if (!o.face_sizes.empty()) BenchFaceSizes(o, o.probes.front(), rt, ex, rows);
+    WriteRows(o.csv, rows);
     fs::remove_all(fs::temp_directory_path() /
                    ("probebake-bench-cmgen-" + std::to_string(getpid())));
   } catch (const std::exception& e) {

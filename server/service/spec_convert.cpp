@@ -148,6 +148,10 @@ engine::Job ToEngineJob(const v1::BakeSpec& spec) {
       irr.size = CheckSize("irradiance.size", spec.irradiance().size(), engine::kMaxIrradianceSize);
     }
     irr.profile = ParseProfile("irradiance.profile", spec.irradiance().profile());
+    if (spec.irradiance().has_tolerance()) {
+      irr.tolerance = CheckRange("irradiance.tolerance", spec.irradiance().tolerance(),
+                                 engine::kMinTolerance, engine::kMaxTolerance);
+    }
     job.irradiance = irr;
   }
   if (spec.has_sh()) {
@@ -190,6 +194,10 @@ engine::Job ToEngineJob(const v1::BakeSpec& spec) {
     if (sp.has_cutoff_epsilon()) {
       s.cutoff_epsilon =
           CheckRange("specular.cutoff_epsilon", sp.cutoff_epsilon(), 0, 0.01, true);
+    }
+    if (sp.has_tolerance()) {
+      s.tolerance = CheckRange("specular.tolerance", sp.tolerance(), engine::kMinTolerance,
+                               engine::kMaxTolerance);
     }
     s.lod_mapping = Choose<engine::LodMapping>("specular.lod_mapping", sp.lod_mapping(),
                                                {{"fitted", engine::LodMapping::kFitted},

@@ -51,7 +51,7 @@ std::string Key(const Job& job, const engine::EngineIdentity& id, const std::str
 // The documented encoding of FixedJob() on the probe "probe-bytes"; a change to it changes every
 // key, which must be deliberate (bump the "probebake.key/N" line).
 constexpr const char* kFixedText =
-    "probebake.key/3\n"
+    "probebake.key/4\n"
     "probe=sha256:9f9e034dee9ac622a438e61962bdc543292ba013cd520703a5a40a9ba3741bff\n"
     "engine=0.1.0\n"
     "kernels=aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa\n"
@@ -66,6 +66,7 @@ constexpr const char* kFixedText =
     "pixel=float\n"
     "irradiance.size=32\n"
     "irradiance.profile=hierarchical\n"
+    "irradiance.tolerance=0.001\n"
     "sh.order=3\n"
     "sh.window=none\n"
     "specular.lobe=ggx\n"
@@ -73,6 +74,7 @@ constexpr const char* kFixedText =
     "specular.edge_fixup=none\n"
     "specular.size=auto\n"
     "specular.lod_mapping=fitted\n"
+    "specular.tolerance=0.001\n"
     "specular.level_count=2\n"
     "specular.levels[0].size=auto\n"
     "specular.levels[0].roughness=0\n"
@@ -85,11 +87,11 @@ TEST(CacheKey, FixedJobHasTheDocumentedTextAndKey) {
   const std::string text = engine::CanonicalKeyText(FixedJob(), digest, FixedIdentity());
   // The literal holds sha256("probe-bytes") as printed by `sha256sum`.
   std::string expected = kFixedText;
-  ASSERT_EQ(expected.find(digest), std::string("probebake.key/3\nprobe=").size());
+  ASSERT_EQ(expected.find(digest), std::string("probebake.key/4\nprobe=").size());
   EXPECT_EQ(text, expected);
   // SHA-256 of the text, computed once with `sha256sum` (a fixed string across runs/processes).
   EXPECT_EQ(Key(FixedJob(), FixedIdentity(), probe),
-            "5058492af4dfa2b00d0550db0d521f28eef99b5accd4356900dde16f667fcd58");
+            "f98e041283b348ed334ebed29a0658f9e5171d5599bea04e4691725a0991224a");
 }
 
 TEST(CacheKey, EveryFieldThatChangesTheOutputChangesTheKey) {
@@ -130,6 +132,10 @@ TEST(CacheKey, EveryFieldThatChangesTheOutputChangesTheKey) {
           {"sh.order", [](Job& j, engine::EngineIdentity&, std::string&) { j.sh->order = 4; }},
           {"sh.window", [](Job& j, engine::EngineIdentity&,
                            std::string&) { j.sh->window = engine::ShWindow::kHanning; }},
+          {"irradiance.tolerance",
+           [](Job& j, engine::EngineIdentity&, std::string&) { j.irradiance->tolerance = 3e-3; }},
+          {"specular.tolerance",
+           [](Job& j, engine::EngineIdentity&, std::string&) { j.specular->tolerance = 3e-3; }},
           {"specular", [](Job& j, engine::EngineIdentity&, std::string&) { j.specular.reset(); }},
           {"specular.lobe", [](Job& j, engine::EngineIdentity&,
                                std::string&) { j.specular->lobe = engine::Lobe::kPhong; }},

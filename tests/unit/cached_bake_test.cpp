@@ -61,7 +61,7 @@ engine::ProbeFile SmallProbe() {
 cache::CachedBakeRequest Request() {
   cache::CachedBakeRequest r;
   r.job.input.face_size = 4;
-  r.job.irradiance = engine::IrradianceJob{4, engine::Profile::kDefault};
+  r.job.irradiance = engine::IrradianceJob{4, engine::Profile::kDefault, {}};
   r.job.sh = engine::ShJob{};
   r.probe = {SmallProbe()};
   r.probe_name = "small.exr";

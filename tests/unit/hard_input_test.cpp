@@ -184,7 +184,7 @@ TEST(HardInput, MillionTexelStaysFiniteAndCentred) {
   NullJobControl control;
   for (Lobe lobe : {Lobe::kGgx, Lobe::kPhong}) {
     Job job;
-    job.irradiance = IrradianceJob{s, Profile::kReference};
+    job.irradiance = IrradianceJob{s, Profile::kReference, {}};
     job.sh = ShJob{};
     job.specular = SpecularJob{};
     job.specular->lobe = lobe;

@@ -71,7 +71,7 @@ TEST(Furnace, EveryFilteredOutputIsTheConstant) {
                                       Levels(Lobe::kPhong, {0.0, 1.0, 8.0, 64.0, 1000.0}, out_size),
                                       Levels(Lobe::kBlinn, {32.0}, out_size)}) {
         Job job;
-        job.irradiance = IrradianceJob{out_size, Profile::kReference};
+        job.irradiance = IrradianceJob{out_size, Profile::kReference, {}};
         job.specular = spec;
         const BakeResult r = Bake(probe, job, context, control);
         const std::string what = "source " + std::to_string(src_size) + ", output " +

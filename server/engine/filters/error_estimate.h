@@ -23,7 +23,14 @@ struct ErrorEstimate {
   std::string against;                  // what `ref` is
   double bound = 0.0;                   // documented bound of the profile
   std::string bound_source;             // where the bound is established
+  // Budgeted profiles (hierarchical): the plan's modelled error and the plans tried (a measured
+  // value over the budget bakes again with a plan for a quarter of the budget, at most 3 plans).
+  std::optional<double> predicted;
+  int attempts = 0;
 };
+
+// Plans a budgeted output tries at most (ErrorEstimate::attempts).
+inline constexpr int kBudgetAttempts = 3;
 
 // The texels an error estimate samples: `count` of the 6 size^2 texels of a cube from a fixed
 // generator seeded by the size (the same bake gives the same manifest).

@@ -100,6 +100,89 @@ double Angle(const glm::dvec3& a, const glm::dvec3& b) {
 
 }  // namespace
 
+namespace {
+
+// The error model's constants (gather_plan.h GgxPlanForTolerance): the largest ratio of measured
+// to modelled error over the bundled probes (face 256, the bench's GGX chain, 256 texels against
+// the float64 reference, docs/opencl.md "Error budget"), rounded up. C_near grows as sqrt(alpha)
+// over the chain (0.058, 0.044, 0.045, 0.052 times sqrt(alpha) at roughness 0.553, 0.368, 0.225,
+// 0.106): C_near = 0.07 sqrt(alpha). C_far 6.4e-3 at roughness 0.225; C_horizon 0.1 (studio,
+// irradiance 16 and 32).
+constexpr double kNearConstant = 0.07;
+constexpr double kFarConstant = 8e-3;
+constexpr double kHorizonConstant = 0.12;
+// The opening's range: below 0.5 a node's own cap reaches the tile; beyond 8 the far term is
+// under 1e-5 and the plan near the reference's cost.
+constexpr double kMinOpening = 0.5, kMaxOpening = 8.0;
+
+// Face sizes of the pyramid levels of a source of face `n` (as BuildMomentPyramid).
+std::vector<int> LevelSizes(int n) {
+  std::vector<int> sizes;
+  for (int s = n;; s /= 2) {
+    sizes.push_back(s);
+    if (s % 2 != 0 || s == 1) break;
+  }
+  return sizes;
+}
+
+}  // namespace
+
+GgxBudgetPlan GgxPlanForTolerance(double tolerance, double alpha, int source_size) {
+  GgxBudgetPlan plan;
+  // The walk from face 8, not 16: at every budget it costs the same error (the coarse nodes are
+  // used only far from the tile) and far fewer terms (a face-16 start emits ~770 nodes per tile
+  // before any refinement); from face 4 a node straddling a horizon is too wide for the Taylor
+  // sum and single texels near bright lights go wrong (bench, docs/opencl.md).
+  plan.options.start_face = 8;
+  const std::vector<int> sizes = LevelSizes(source_size);
+  const auto near = [&](int k) {
+    const double h = 2.0 / sizes[k];
+    return k == 0 ? 0.0
+                  : kNearConstant * std::sqrt(alpha) * (h / (2.0 * alpha)) * (h / (2.0 * alpha));
+  };
+  // Nodes straddling a horizon (where BuildGgxPlan refines them): the clamped kernel's kink, as
+  // for irradiance, C_horizon (2 / F)^2 times the kernel's relative slope there, at most a
+  // quarter of the budget.
+  const double slope = 2.0 * alpha * alpha / (1.0 + alpha * alpha);
+  double horizon = 0.0;
+  if (slope * slope > plan.options.horizon_weight) {
+    int f = 16;
+    const auto model = [&](int face) {
+      return kHorizonConstant * slope * (2.0 / face) * (2.0 / face);
+    };
+    while (f < source_size && model(f) > 0.25 * tolerance) f *= 2;
+    plan.options.horizon_face = std::min(f, source_size);
+    horizon = f >= source_size ? 0.0 : model(f);
+  }
+  int m0 = 0;
+  while (m0 + 1 < static_cast<int>(sizes.size()) &&
+         near(m0 + 1) <= 0.75 * (tolerance - horizon)) {
+    ++m0;
+  }
+  // BuildGgxPlan takes the largest k whose texel size is <= finest * 2 alpha: this m0 exactly.
+  plan.options.finest = (2.0 / sizes[m0]) / (2.0 * alpha) * (1.0 + 1e-9);
+  plan.finest_level = m0;
+  const double far_budget = tolerance - horizon - near(m0);
+  const double s = std::sqrt(kFarConstant / far_budget);
+  plan.options.opening = std::clamp((s - 1.0) / 2.0, kMinOpening, kMaxOpening);
+  const double s_used = 1.0 + 2.0 * plan.options.opening;
+  plan.predicted = horizon + near(m0) + kFarConstant / (s_used * s_used);
+  return plan;
+}
+
+IrradianceBudgetPlan IrradiancePlanForTolerance(double tolerance, int source_size) {
+  IrradianceBudgetPlan plan;
+  // The coarsest power-of-two terminator face T with C (2 / T)^2 <= tolerance, at most the
+  // source's face (whose texels are exact).
+  int t = 4;
+  const auto model = [](int face) { return kHorizonConstant * (2.0 / face) * (2.0 / face); };
+  while (t < source_size && model(t) > tolerance) t *= 2;
+  t = std::min(t, source_size);
+  plan.options.terminator_face = t;
+  plan.predicted = t >= source_size ? 0.0 : model(t);
+  return plan;
+}
+
 int MomentPyramid::LevelForFace(int face) const {
   for (int k = 0; k < levels(); ++k) {
     if (sizes[k] <= face) return k;

@@ -121,6 +121,40 @@ struct IrradiancePlanOptions {
   int group_side = 2;
 };
 
+// Plans for an error budget (docs/opencl.md, "Error budget"): the options of the cheapest plan
+// whose modelled error, relative RMS of the output against the reference, is at most
+// `tolerance`, and that modelled error. The model has two terms, each the leading remainder of the
+// node approximation, with constants measured on the bundled probes and the hard cases
+// (tests/unit/opencl_budget_test.cpp checks the bakes against the float64 reference):
+//   GGX, near the lobe: a node of the finest level m0 (texel size h) used whole where the kernel
+//       is curved: the anisotropic part of its second moment, which the isotropic correction
+//       var/4 Laplacian K does not follow, gives a relative error C_near (h / 2 alpha)^2
+//       (0 at m0 = 0: source texels are exact points); C_near grows with the lobe, as
+//       sqrt(alpha) over the measured chain.
+//   GGX, far from it: a node used whole at s = 1 + 2 opening of its radii from every output of
+//       the tile: the same remainder with the kernel's curvature ~ 1 / theta^2 there, so
+//       C_far / s^2, independent of the level (each level is used at the same s).
+//   Irradiance: nodes straddling an output's horizon (refined to face T) use the clamped moment,
+//       wrong by at most the part of the node below the horizon, in a band as wide as the node:
+//       C_horizon (2 / T)^2.
+//   GGX, at the horizon (lobes with weight there, GgxPlanOptions::horizon_weight): the irradiance
+//       term times the kernel's relative slope at the horizon, 2 alpha^2 / (1 + alpha^2); the
+//       horizon face F takes at most a quarter of the budget.
+// The finest level takes at most three quarters of the rest (the coarsest m0 that fits), the
+// opening what is left.
+struct GgxBudgetPlan {
+  GgxPlanOptions options;
+  int finest_level = 0;      // m0
+  double predicted = 0.0;    // the modelled error
+};
+GgxBudgetPlan GgxPlanForTolerance(double tolerance, double alpha, int source_size);
+
+struct IrradianceBudgetPlan {
+  IrradiancePlanOptions options;
+  double predicted = 0.0;
+};
+IrradianceBudgetPlan IrradiancePlanForTolerance(double tolerance, int source_size);
+
 // Per tile, a list of entries, each a square block of w x w entries of one level (rows `stride`
 // apart): two uints (base, w << 16 | stride). list[begin .. middle) are source texels (base =
 // CubeMap texel index, stride = N0), list[middle .. end) are pyramid nodes (base = pack index,

@@ -206,45 +206,48 @@ CubeMap LatLongToCube(const Image& latlong, int size, double rotation_deg, Execu
   const auto corner = [](double x, double y) {
     return std::atan2(x * y, std::sqrt(x * x + y * y + 1.0));
   };
-  // One texel row (face f, row j) per item: rows are independent, so the result does not depend
-  // on how they are spread over threads.
+  // One texel row j of all six faces per item: rows are independent, so the result does not
+  // depend on how they are spread over threads. The sub-sample solid angles are the same on every
+  // face, so the row's corner terms (k + 1 rows of n + 1) are computed once for the six faces.
   const auto rows = [&](std::size_t begin, std::size_t end) {
-    std::vector<double> a_top(k + 1), a_bottom(k + 1);
+    std::vector<double> corners(static_cast<std::size_t>(k + 1) * (n + 1));
     for (std::size_t item = begin; item < end; ++item) {
-      const int f = static_cast<int>(item / static_cast<std::size_t>(size));
-      const int j = static_cast<int>(item % static_cast<std::size_t>(size));
-      for (int i = 0; i < size; ++i) {
-        double acc[3] = {0, 0, 0}, wsum = 0;
-        const auto corner_row = [&](int gj, std::vector<double>& row) {
-          const double y = -1.0 + 2.0 * gj / n;
-          for (int a = 0; a <= k; ++a) row[a] = corner(-1.0 + 2.0 * (i * k + a) / n, y);
-        };
-        corner_row(j * k, a_top);
-        for (int sj = 0; sj < k; ++sj) {
-          corner_row(j * k + sj + 1, a_bottom);
-          for (int si = 0; si < k; ++si) {
-            const int gi = i * k + si, gj = j * k + sj;
-            glm::dvec3 d = TexelDirection(f, gi, gj, n);
-            // The probe turned by +rot about +Y (+Z towards +X): look up the source at the
-            // inverse rotation R(-rot) d.
-            d = {cr * d.x - sr * d.z, d.y, sr * d.x + cr * d.z};
-            const double w = a_top[si] - a_bottom[si] - a_top[si + 1] + a_bottom[si + 1];
-            const auto s = SampleLatLongFootprint(latlong, d, std::sqrt(w));
-            for (int c = 0; c < 3; ++c) acc[c] += w * s[c];
-            wsum += w;
+      const int j = static_cast<int>(item);
+      for (int r = 0; r <= k; ++r) {
+        const double y = -1.0 + 2.0 * (j * k + r) / n;
+        double* row = &corners[static_cast<std::size_t>(r) * (n + 1)];
+        for (int gx = 0; gx <= n; ++gx) row[gx] = corner(-1.0 + 2.0 * gx / n, y);
+      }
+      for (int f = 0; f < kFaceCount; ++f) {
+        for (int i = 0; i < size; ++i) {
+          double acc[3] = {0, 0, 0}, wsum = 0;
+          for (int sj = 0; sj < k; ++sj) {
+            const double* a_top = &corners[static_cast<std::size_t>(sj) * (n + 1) + i * k];
+            const double* a_bottom = a_top + (n + 1);
+            for (int si = 0; si < k; ++si) {
+              const int gi = i * k + si, gj = j * k + sj;
+              glm::dvec3 d = TexelDirection(f, gi, gj, n);
+              // The probe turned by +rot about +Y (+Z towards +X): look up the source at the
+              // inverse rotation R(-rot) d.
+              d = {cr * d.x - sr * d.z, d.y, sr * d.x + cr * d.z};
+              const double w = a_top[si] - a_bottom[si] - a_top[si + 1] + a_bottom[si + 1];
+              const auto s = SampleLatLongFootprint(latlong, d, std::sqrt(w));
+              for (int c = 0; c < 3; ++c) acc[c] += w * s[c];
+              wsum += w;
+            }
           }
-          std::swap(a_top, a_bottom);
+          float* o = cube.Texel(f, i, j);
+          for (int c = 0; c < 3; ++c) o[c] = static_cast<float>(acc[c] / wsum);
         }
-        float* o = cube.Texel(f, i, j);
-        for (int c = 0; c < 3; ++c) o[c] = static_cast<float>(acc[c] / wsum);
       }
     }
   };
-  const std::size_t row_count = static_cast<std::size_t>(kFaceCount) * size;
+  const std::size_t row_count = static_cast<std::size_t>(size);
   if (executor) {
-    // About 64 rows a chunk at face size 2048 (k = 2): a few ms each, so a cancel checked by the
+    // About 10 rows a chunk at face size 2048 (k = 2): a few ms each, so a cancel checked by the
     // executor between chunks takes effect at once.
-    const std::size_t grain = std::max<std::size_t>(1, (1u << 17) / (static_cast<std::size_t>(size) * k * k));
+    const std::size_t grain = std::max<std::size_t>(
+        1, (1u << 17) / (static_cast<std::size_t>(kFaceCount) * size * k * k));
     executor->ParallelFor(row_count, grain, rows);
   } else {
     rows(0, row_count);

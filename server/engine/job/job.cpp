@@ -140,6 +140,22 @@ void RequireDevice(Profile p, bool opencl, const char* field) {
   }
 }
 
+// The error budget of the profiles that plan for one (IsBudgeted): the default when the spec gives
+// none; the other profiles have no budget to spend (their bounds are fixed, docs/opencl.md) and
+// drop it.
+void ResolveTolerance(Profile p, double fallback, const char* output,
+                      std::optional<double>& tolerance) {
+  if (!IsBudgeted(p)) {
+    tolerance.reset();
+  } else if (!tolerance) {
+    tolerance = fallback;
+  } else if (!(*tolerance >= kMinTolerance && *tolerance <= kMaxTolerance)) {
+    throw EngineError(ErrorCode::kInvalidSpec,
+                      std::string(output) + ".tolerance: " + std::to_string(*tolerance) +
+                          " is outside [1e-05, 0.1]");
+  }
+}
+
 // A fixed LOD mapping's levels (SpecularJob::lod_mapping): a mip chain from spec.size, level i
 // holding the parameter the mapping reads at level i. Explicit levels must agree with it.
 void PlaceFixedMappingLevels(SpecularJob& spec) {
@@ -245,6 +261,8 @@ void Resolve(Job& job, int probe_face_size, bool opencl) {
                             "brute_force)");
     }
     RequireDevice(job.irradiance->profile, opencl, "irradiance.profile");
+    ResolveTolerance(job.irradiance->profile, kDefaultIrradianceTolerance, "irradiance",
+                     job.irradiance->tolerance);
   }
   if (job.sh && !job.sh->window_width) job.sh->window_width = job.sh->order;
   if (!job.specular) return;
@@ -268,6 +286,7 @@ void Resolve(Job& job, int probe_face_size, bool opencl) {
                           std::string(LobeName(spec.lobe)) + "\")");
   }
   RequireDevice(spec.profile, opencl, "specular.profile");
+  ResolveTolerance(spec.profile, kDefaultSpecularTolerance, "specular", spec.tolerance);
   if (spec.profile == Profile::kPhong || spec.profile == Profile::kBentPhong) {
     if (!spec.cutoff_epsilon) spec.cutoff_epsilon = kDefaultPhongCutoffEpsilon;
   } else {

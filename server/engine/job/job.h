@@ -70,9 +70,24 @@ struct InputOptions {
   double max_value = kDefaultMaxValue;
 };
 
+// Error budgets of the hierarchical profiles (relative RMS against the reference; docs/opencl.md,
+// "Error budget"): the range a spec may ask for and the defaults.
+inline constexpr double kMinTolerance = 1e-5;
+inline constexpr double kMaxTolerance = 0.1;
+inline constexpr double kDefaultSpecularTolerance = 1e-3;
+inline constexpr double kDefaultIrradianceTolerance = 1e-3;
+// The profiles whose plan follows an error budget: hierarchical (GGX, irradiance), phong and
+// bent_phong (the same pyramid plan under the Phong kernel).
+constexpr bool IsBudgeted(Profile p) {
+  return p == Profile::kHierarchical || p == Profile::kPhong || p == Profile::kBentPhong;
+}
+
 struct IrradianceJob {
   int size = kDefaultIrradianceSize;
   Profile profile = Profile::kDefault;
+  // The hierarchical profile's error budget; Resolve fills the default and clears it for the
+  // other profiles.
+  std::optional<double> tolerance;
 };
 
 struct ShJob {
@@ -109,6 +124,9 @@ struct SpecularJob {
   // source regions where every output's kernel is below epsilon times its peak are left out.
   // Default kDefaultPhongCutoffEpsilon.
   std::optional<double> cutoff_epsilon;
+  // The hierarchical profile's error budget per level; Resolve fills the default and clears it
+  // for the other profiles.
+  std::optional<double> tolerance;
   // The runtime LOD mapping the bake serves (engine/math/lod.h). kFitted: the levels are the
   // spec's and the manifest's mapping is fitted to them. A fixed mapping (an engine's own shader
   // formula) places the levels where that formula reads them: Resolve fills each level's

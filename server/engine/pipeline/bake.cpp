@@ -48,6 +48,8 @@ nlohmann::json EstimateJson(const ErrorEstimate& e) {
     j["within_bound"] = *e.value <= e.bound;
   }
   if (e.max_texel) j["max_texel"] = *e.max_texel;
+  if (e.predicted) j["predicted"] = *e.predicted;
+  if (e.attempts > 0) j["attempts"] = e.attempts;
   return j;
 }
 
@@ -98,6 +100,7 @@ BakeOutputs EncodeBakeOutputs(const BakeResult& result, JobControl* control) {
     m["irradiance"] = {{"file", file},
                        {"size", result.irradiance->size},
                        {"profile", ProfileName(job.irradiance->profile)}};
+    if (job.irradiance->tolerance) m["irradiance"]["tolerance"] = *job.irradiance->tolerance;
     if (result.irradiance_error)
       m["irradiance"]["error_estimate"] = EstimateJson(*result.irradiance_error);
   }
@@ -126,6 +129,7 @@ BakeOutputs EncodeBakeOutputs(const BakeResult& result, JobControl* control) {
                      {"profile", ProfileName(job.specular->profile)},
                      {"edge_fixup", EdgeFixupName(job.specular->edge_fixup)},
                      {"levels", levels}};
+    if (job.specular->tolerance) m["specular"]["tolerance"] = *job.specular->tolerance;
     if (result.specular_lod) m["specular"]["lod"] = result.specular_lod->ToManifest();
   }
   nlohmann::json warnings = nlohmann::json::array();

@@ -30,18 +30,12 @@ CubeMap MirrorLevel(const CubeMap& source, int size, std::size_t index) {
   return ReduceTo(source, size);
 }
 
-// Parameters of the OpenCL profiles: the measured defaults (docs/opencl.md). They decide output
-// bytes, so they are constants of the engine version, not per-bake options.
-struct OpenClOptions {
-  opencl::GgxPlanOptions ggx;
-  opencl::IrradiancePlanOptions irradiance;
-  int error_samples = 32;  // texels per approximate output measured against brute_force
-};
+// Texels per approximate output measured against brute_force (error_estimate).
+constexpr int kErrorSamples = 32;
 
-// Documented bounds of the OpenCL profiles (README, "Profiles"; each is the limit a unit test
-// enforces on the probes and the hard cases, and the benchmark measures on 256-face probes).
-constexpr double kHierarchicalGgxBound = 5e-3;
-constexpr double kHierarchicalIrradianceBound = 1e-3;
+// Documented bounds of the fixed OpenCL profiles (README, "Profiles"; each is the limit a unit
+// test enforces on the probes and the hard cases). The hierarchical profiles take their bound from
+// the spec's error budget (`tolerance`).
 constexpr double kBruteForceBound = 1e-4;
 constexpr double kShBound = 1e-6;
 
@@ -128,14 +122,19 @@ BakeResult BakeStages(const Probe& probe, Job job, EngineContext& context, JobCo
       (job.sh && !context.opencl);
   SourceTexels source;
   if (reference) source = MakeSourceTexels(probe.cube);
-  const OpenClOptions cl;
+  // The irradiance plan for its budget decides how fine the pyramid's irradiance moments go.
+  const bool irradiance_plan = job.irradiance && job.irradiance->profile == Profile::kHierarchical;
+  opencl::IrradianceBudgetPlan irradiance_budget;
+  if (irradiance_plan) {
+    irradiance_budget = opencl::IrradiancePlanForTolerance(
+        job.irradiance->tolerance.value_or(kDefaultIrradianceTolerance), probe.cube.size);
+  }
   std::optional<opencl::DeviceSource> device;
   if (context.opencl &&
       (job.sh || (job.irradiance && NeedsOpenCl(job.irradiance->profile)) ||
        (job.specular && specular_filtered && NeedsOpenCl(job.specular->profile)))) {
-    const bool irradiance = job.irradiance && job.irradiance->profile == Profile::kHierarchical;
     device.emplace(*context.opencl, probe.cube, executor,
-                   irradiance ? cl.irradiance.terminator_face : 0);
+                   irradiance_plan ? irradiance_budget.options.terminator_face : 0);
   }
   result.timings_ms["prepare"] = MsSince(t0);
   double estimate_ms = 0.0;
@@ -148,12 +147,33 @@ BakeResult BakeStages(const Probe& probe, Job job, EngineContext& context, JobCo
     const int size = job.irradiance->size;
     switch (job.irradiance->profile) {
       case Profile::kHierarchical: {
-        result.irradiance = opencl::IrradianceGather(*device, size, cl.irradiance, control);
-        const auto te = Clock::now();
-        result.irradiance_error = MeasureAgainstBruteForce(
-            *device, lobe, *result.irradiance, cl.error_samples, kHierarchicalIrradianceBound,
-            "tests/unit/opencl_irradiance_test.cpp");
-        estimate_ms += MsSince(te);
+        // The plan for the budget, measured; a measured error over the budget bakes again with
+        // the plan for a quarter of it (on a pyramid with moments that fine).
+        const double budget = *job.irradiance->tolerance;
+        double tolerance = budget;
+        opencl::IrradianceBudgetPlan plan = irradiance_budget;
+        std::optional<opencl::DeviceSource> finer;
+        for (int attempt = 1;; ++attempt) {
+          opencl::DeviceSource& d = finer ? *finer : *device;
+          result.irradiance = opencl::IrradianceGather(d, size, plan.options, control);
+          const auto te = Clock::now();
+          ErrorEstimate e = MeasureAgainstBruteForce(
+              d, lobe, *result.irradiance, kErrorSamples, budget,
+              "irradiance.tolerance: the spec's error budget (docs/opencl.md)");
+          estimate_ms += MsSince(te);
+          e.predicted = plan.predicted;
+          e.attempts = attempt;
+          result.irradiance_error = std::move(e);
+          if (!result.irradiance_error->value || *result.irradiance_error->value <= budget ||
+              attempt == kBudgetAttempts) {
+            break;
+          }
+          tolerance /= 4.0;
+          const int face = plan.options.terminator_face;
+          plan = opencl::IrradiancePlanForTolerance(tolerance, probe.cube.size);
+          if (plan.options.terminator_face == face) break;  // already the finest plan
+          finer.emplace(*context.opencl, probe.cube, executor, plan.options.terminator_face);
+        }
         break;
       }
       case Profile::kBruteForce:
@@ -213,13 +233,6 @@ BakeResult BakeStages(const Probe& probe, Job job, EngineContext& context, JobCo
         lr.error_estimate = std::move(fr.error_estimate);
       } else if (level.kernel.type == LevelKernel::Type::kMirror) {
         lr.cube = MirrorLevel(probe.cube, *level.size, i);
-      } else if (job.specular->profile == Profile::kHierarchical) {
-        lr.cube = opencl::GgxGather(*device, level.kernel.alpha, *level.size, cl.ggx, control);
-        const auto te = Clock::now();
-        lr.error_estimate = MeasureAgainstBruteForce(*device, lobe, lr.cube, cl.error_samples,
-                                                     kHierarchicalGgxBound,
-                                                     "tests/unit/opencl_ggx_test.cpp, bench/");
-        estimate_ms += MsSince(te);
       } else if (job.specular->profile == Profile::kBruteForce) {
         lr.cube = opencl::BruteForceCube(*device, lobe, *level.size, control);
         lr.error_estimate = StaticEstimate("relative_rms", kBruteForceBound, "reference",

@@ -19,7 +19,7 @@ std::string CanonicalKeyText(const Job& job, const std::string& probe_digest,
     return v ? std::to_string(*v) : std::string("auto");
   };
   const auto opt_num = [](const std::optional<double>& v) { return v ? ExactNumber(*v) : "absent"; };
-  std::string t = "probebake.key/3\n";
+  std::string t = "probebake.key/4\n";
   const auto line = [&t](const std::string& k, const std::string& v) { t += k + "=" + v + "\n"; };
   line("probe", probe_digest);
   line("engine", identity.engine_version);
@@ -39,6 +39,10 @@ std::string CanonicalKeyText(const Job& job, const std::string& probe_digest,
       profile = opencl ? Profile::kHierarchical : Profile::kReference;
     line("irradiance.size", std::to_string(job.irradiance->size));
     line("irradiance.profile", std::string(ProfileName(profile)));
+    if (profile == Profile::kHierarchical) {
+      line("irradiance.tolerance",
+           ExactNumber(job.irradiance->tolerance.value_or(kDefaultIrradianceTolerance)));
+    }
   }
   if (job.sh) {
     line("sh.order", std::to_string(job.sh->order));
@@ -57,6 +61,8 @@ std::string CanonicalKeyText(const Job& job, const std::string& probe_digest,
     line("specular.lod_mapping", std::string(LodMappingName(s.lod_mapping)));
     if (profile == Profile::kPhong || profile == Profile::kBentPhong)
       line("specular.cutoff_epsilon", ExactNumber(s.cutoff_epsilon.value_or(kDefaultPhongCutoffEpsilon)));
+    if (IsBudgeted(profile))
+      line("specular.tolerance", ExactNumber(s.tolerance.value_or(kDefaultSpecularTolerance)));
     line("specular.level_count", std::to_string(s.levels.size()));
     for (std::size_t i = 0; i < s.levels.size(); ++i) {
       const SpecularLevelJob& l = s.levels[i];

@@ -21,8 +21,7 @@ namespace {
 
 // Output texels per approximate level measured for error_estimate (as bake.cpp's OpenCL levels).
 constexpr int kErrorSamples = 32;
-// Documented bounds of the GGX and brute-force paths (bake.cpp; the same tests establish them).
-constexpr double kHierarchicalGgxBound = 5e-3;
+// Documented bound of the brute-force path (bake_stages.cpp; the same test establishes it).
 constexpr double kBruteForceBound = 1e-4;
 // Where PointLightBound puts its lights on face 0, per axis, in the texels of the light's grid
 // of face t: {texel index as a fraction of t, position inside the texel}. They lie in the lower
@@ -97,10 +96,42 @@ opencl::DeviceSource& Device(const LevelFilterContext& ctx, Profile profile) {
   return *ctx.device;
 }
 
+// A budgeted level (job.h IsBudgeted): `gather` with the plan for the spec's budget (gather_plan.h
+// GgxPlanForTolerance at the lobe's `alpha`), measured; a measured error over the budget gathers
+// again with the plan for a quarter of it, at most kBudgetAttempts plans.
+template <typename Gather>
+void BakeForBudget(const LevelFilterContext& ctx, const ReferenceLobe& lobe,
+                   const std::vector<glm::dvec3>& dirs, const SpecularJob& spec, double alpha,
+                   LevelFilterResult& r, Gather gather) {
+  const double budget = spec.tolerance.value_or(kDefaultSpecularTolerance);
+  double tolerance = budget;
+  opencl::GgxBudgetPlan plan = opencl::GgxPlanForTolerance(tolerance, alpha, ctx.source.size);
+  for (int attempt = 1;; ++attempt) {
+    r.cube = gather(plan.options);
+    ErrorEstimate e = Measure(ctx, lobe, r.cube, dirs, budget,
+                              "specular.tolerance: the spec's error budget (docs/opencl.md)");
+    e.predicted = plan.predicted;
+    e.attempts = attempt;
+    r.error_estimate = std::move(e);
+    if (!r.error_estimate->value || *r.error_estimate->value <= budget ||
+        attempt == kBudgetAttempts) {
+      return;
+    }
+    tolerance /= 4.0;
+    const opencl::GgxBudgetPlan next = opencl::GgxPlanForTolerance(tolerance, alpha, ctx.source.size);
+    if (next.finest_level == plan.finest_level && next.options.opening == plan.options.opening &&
+        next.options.horizon_face == plan.options.horizon_face) {
+      return;  // already the finest plan
+    }
+    plan = next;
+  }
+}
+
 }  // namespace
 
 bool HandlesSpecularLevel(const SpecularJob& spec) {
-  return IsPhongFamily(spec.profile) || spec.edge_fixup != EdgeFixup::kNone;
+  return IsPhongFamily(spec.profile) || spec.profile == Profile::kHierarchical ||
+         spec.edge_fixup != EdgeFixup::kNone;
 }
 
 std::vector<glm::dvec3> SpecularFilterDirections(const SpecularJob& spec, int size) {
@@ -348,22 +379,24 @@ LevelFilterResult FilterSpecularLevel(const SpecularJob& spec, const SpecularLev
     }
     case Profile::kHierarchical: {
       opencl::DeviceSource& device = Device(ctx, spec.profile);
-      const opencl::GgxPlanOptions options;
-      r.cube = dirs.empty()
-                   ? opencl::GgxGather(device, k.alpha, size, options, ctx.control)
-                   : opencl::GgxGatherAt(device, k.alpha, size, dirs, options, ctx.control);
-      r.error_estimate = Measure(ctx, lobe, r.cube, dirs, kHierarchicalGgxBound,
-                                 "tests/unit/opencl_ggx_test.cpp, bench/");
+      BakeForBudget(ctx, lobe, dirs, spec, k.alpha, r, [&](const opencl::GgxPlanOptions& plan) {
+        return dirs.empty() ? opencl::GgxGather(device, k.alpha, size, plan, ctx.control)
+                            : opencl::GgxGatherAt(device, k.alpha, size, dirs, plan, ctx.control);
+      });
       break;
     }
     case Profile::kPhong:
     case Profile::kBentPhong: {
+      // The pyramid plan of the lobe's GGX equivalent (PhongPlanAlpha) for the budget.
       opencl::DeviceSource& device = Device(ctx, spec.profile);
       opencl::PhongGatherOptions options;
       options.cutoff_epsilon = spec.cutoff_epsilon.value_or(kDefaultPhongCutoffEpsilon);
-      r.cube = opencl::PhongGather(device, k.exponent, size, dirs, options, ctx.control);
-      r.error_estimate = Measure(ctx, lobe, r.cube, dirs, kPhongProfileBound,
-                                 "tests/unit/opencl_phong_test.cpp, docs/phong.md");
+      BakeForBudget(ctx, lobe, dirs, spec, opencl::PhongPlanAlpha(k.exponent), r,
+                    [&](const opencl::GgxPlanOptions& plan) {
+                      options.plan = plan;
+                      return opencl::PhongGather(device, k.exponent, size, dirs, options,
+                                                 ctx.control);
+                    });
       break;
     }
     case Profile::kBox:

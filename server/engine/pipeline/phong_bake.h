@@ -1,6 +1,7 @@
-// The specular levels of the Phong-family profiles (phong, bent_phong, box, gaussian; job.h) and
-// every level with an edge fix-up, for any lobe and profile (docs/phong.md). Bake() hands such a
-// level here (one call); everything else it filters itself.
+// The specular levels of the Phong-family profiles (phong, bent_phong, box, gaussian; job.h), of
+// the hierarchical profile (GGX, its error budget) and every level with an edge fix-up, for any
+// lobe and profile (docs/phong.md). Bake() hands such a level here (one call); everything else
+// (reference and brute_force levels without a fix-up) it filters itself.
 //
 // Per profile, for one level of exponent p and face size N (source cube of face size N0):
 //   phong       opencl::PhongGather (engine/opencl/phong_gather.h) at the fix-up's directions.
@@ -60,11 +61,14 @@ class DeviceSource;
 // The bent_phong profile's fraction of the talk's target angle 2 A_c (edge_fixup.h BentOptions).
 inline constexpr BentOptions kBentPhongOptions = kBentTriAce;
 
-// Documented bound of the phong and bent_phong profiles (relative RMS against the reference; the
-// limit tests/unit/opencl_phong_test.cpp enforces). Box and gaussian: PointLightBound.
+// Bound of the phong gather with its default plan (PhongGatherOptions; relative RMS against the
+// reference, the limit tests/unit/opencl_phong_test.cpp enforces). Bakes of the phong and
+// bent_phong profiles plan for the spec's budget instead (`specular.tolerance`, BakeForBudget).
+// Box and gaussian: PointLightBound.
 inline constexpr double kPhongProfileBound = 2e-3;
 
-// True when FilterSpecularLevel must bake this level (a Phong-family profile or a fix-up).
+// True when FilterSpecularLevel must bake this level (a Phong-family or hierarchical profile, or
+// a fix-up).
 bool HandlesSpecularLevel(const SpecularJob& spec);
 
 struct LevelFilterContext {
