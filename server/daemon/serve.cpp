@@ -1,5 +1,8 @@
 #include "daemon/serve.h"
 
+#include <sys/resource.h>
+#include <unistd.h>
+
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -25,6 +28,7 @@
 #include "daemon/process.h"
 #include "engine/base/errors.h"
 #include "engine/opencl/kernel_sources.h"
+#include "engine/opencl/filters.h"
 #include "engine/opencl/runtime.h"
 #include "service/engine_context.h"
 #include "service/exit_codes.h"
@@ -116,8 +120,8 @@ Stores OpenStores(const ServeConfig& config, Logger& logger) {
   return s;
 }
 
-// The OpenCL device, with every kernel built now so the first job does not pay for it; null
-// (CPU reference) when there is none and none was asked for by name.
+// The OpenCL device; null (CPU reference) when there is none and none was asked for by name. Its
+// kernels are built by WarmDevice, beside serving.
 std::unique_ptr<engine::opencl::Runtime> OpenDevice(const ServeConfig& config, Logger& logger) {
   if (config.no_opencl) return nullptr;
   engine::opencl::RuntimeConfig cl;
@@ -129,18 +133,39 @@ std::unique_ptr<engine::opencl::Runtime> OpenDevice(const ServeConfig& config, L
   cl = engine::opencl::WithEnvironment(cl);
   try {
     auto opencl = std::make_unique<engine::opencl::Runtime>(cl);
-    double build_ms = 0;
-    for (const auto& b : opencl->BuildAll()) build_ms += b.build_ms;
     logger.Info("opencl ready", {{"device", opencl->device_name()},
                                  {"driver", opencl->driver_version()},
-                                 {"init_ms", opencl->init_ms()},
-                                 {"build_ms", build_ms}});
+                                 {"init_ms", opencl->init_ms()}});
     return opencl;
   } catch (const engine::EngineError& e) {
     if (!cl.platform.empty() || !cl.device.empty()) throw;
     logger.Warn("no OpenCL device: baking with the CPU reference", {{"error", e.what()}});
     return nullptr;
   }
+}
+
+// Builds and first-launches every kernel on a thread of its own while the daemon already serves
+// (a cold PoCL cache takes seconds: on a machine that never ran probebake the first job would
+// otherwise wait for kernels it does not use). The bake kernels come first (WarmUp, which also
+// pays PoCL's per-launch compilation), then the rest; a job that needs a program before this
+// thread reaches it builds it itself (Runtime::ProgramFor, one build per program).
+std::jthread WarmDevice(engine::opencl::Runtime* opencl, Logger& logger) {
+  if (!opencl) return {};
+  return std::jthread([opencl, &logger] {
+    try {
+      engine::Executor executor(1);
+      const double warm_ms = engine::opencl::WarmUp(*opencl, executor);
+      // The other kernels (previews) at a lower priority: they must not slow a running bake.
+      ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10);
+      opencl->BuildAll();
+      double build_ms = 0;
+      for (const auto& b : opencl->build_records()) build_ms += b.build_ms;
+      logger.Info("opencl kernels ready", {{"build_ms", build_ms}, {"warm_ms", warm_ms}});
+    } catch (const std::exception& e) {
+      logger.Warn("opencl kernel warm-up failed (jobs build what they need)",
+                  {{"error", e.what()}});
+    }
+  });
 }
 
 service::ServiceInfo InfoFor(const ServeConfig& config, const std::string& version,
@@ -342,6 +367,8 @@ int Serve(ServeConfig config, const std::string& version) {
 
     std::vector<std::string> bound;
     const std::unique_ptr<grpc::Server> server = StartServer(config, service, logger, bound);
+    // Joined before the device goes (declared after it).
+    const std::jthread warm = WarmDevice(opencl.get(), logger);
     if (!server) return service::kExitUnavailable;
     for (const std::string& a : bound) {
       const bool loopback = a.rfind("127.", 0) == 0 || a.rfind("localhost:", 0) == 0 ||

@@ -224,6 +224,6 @@ bake "$tmp/third" true
 "$PB_DOCKER" exec "$run_id-b" sh -c 'test -n "$(ls -A /var/cache/probebake/pocl)"' ||
   fail "PoCL's kernel cache (the volume's pocl/ folder) is empty"
 for c in "$run_id-a" "$run_id-b"; do
-  log "$c: $("$PB_DOCKER" logs "$c" 2>&1 | grep -m1 '"opencl ready"' | sed 's/.*"build_ms":\([0-9.]*\).*/kernel build \1 ms/')"
+  log "$c: $("$PB_DOCKER" logs "$c" 2>&1 | grep -m1 '"opencl kernels ready"' | sed 's/.*"build_ms":\([0-9.]*\).*/kernel build \1 ms/')"
 done
 stop_container "$run_id-b"

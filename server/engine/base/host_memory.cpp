@@ -3,17 +3,34 @@
 #include <sys/mman.h>
 
 #include <cstdint>
+#include <map>
+#include <mutex>
 
 namespace probebake::engine::opencl {
 
 namespace {
 std::size_t Rounded(std::size_t bytes) { return (bytes + kHugePage - 1) / kHugePage * kHugePage; }
+
+// Freed large blocks kept for the next allocation of the same rounded size (at most
+// kHostPoolBytes in all), so the bakes of a daemon touch memory that is already mapped.
+std::mutex pool_mutex;
+std::multimap<std::size_t, void*> pool;
+std::size_t pool_bytes = 0;
 }  // namespace
 
 void* AllocateHost(std::size_t bytes) {
   if (bytes < kHugeThreshold) return ::operator new (bytes, std::align_val_t{kSmallAlignment});
-  // Over-map by one huge page and trim to a 2 MiB-aligned block of the rounded size.
   const std::size_t size = Rounded(bytes);
+  {
+    const std::lock_guard lock(pool_mutex);
+    if (auto it = pool.find(size); it != pool.end()) {
+      void* p = it->second;
+      pool.erase(it);
+      pool_bytes -= size;
+      return p;
+    }
+  }
+  // Over-map by one huge page and trim to a 2 MiB-aligned block of the rounded size.
   void* raw =
       ::mmap(nullptr, size + kHugePage, PROT_READ | PROT_WRITE, MAP_PRIVATE | MAP_ANONYMOUS, -1, 0);
   if (raw == MAP_FAILED) throw std::bad_alloc();
@@ -34,7 +51,16 @@ void FreeHost(void* p, std::size_t bytes) noexcept {
     ::operator delete (p, std::align_val_t{kSmallAlignment});
     return;
   }
-  ::munmap(p, Rounded(bytes));
+  const std::size_t size = Rounded(bytes);
+  {
+    const std::lock_guard lock(pool_mutex);
+    if (pool_bytes + size <= kHostPoolBytes) {
+      pool.emplace(size, p);
+      pool_bytes += size;
+      return;
+    }
+  }
+  ::munmap(p, size);
 }
 
 }  // namespace probebake::engine::opencl

@@ -7,7 +7,9 @@
 // when the kernel's transparent huge pages are in `madvise` or `always` mode, harmless otherwise);
 // smaller blocks come from operator new aligned to kSmallAlignment. The alignment lets OpenCL use
 // a block in place (CL_MEM_USE_HOST_PTR) instead of copying it, and makes the kernels' vector
-// loads (float8, float16: up to 64-byte alignment) legal on it.
+// loads (float8, float16: up to 64-byte alignment) legal on it. Freed large blocks are kept, up to
+// kHostPoolBytes in all, for the next allocation of the same size (a bake's pyramid and plans
+// reuse the last bake's pages instead of faulting in fresh ones: ~10 ms a bake at face 256).
 #pragma once
 
 #include <cstddef>
@@ -19,6 +21,7 @@ namespace probebake::engine::opencl {
 inline constexpr std::size_t kHugeThreshold = std::size_t{1} << 20;
 inline constexpr std::size_t kHugePage = std::size_t{2} << 20;
 inline constexpr std::size_t kSmallAlignment = 128;  // CL_DEVICE_MEM_BASE_ADDR_ALIGN of PoCL
+inline constexpr std::size_t kHostPoolBytes = std::size_t{128} << 20;
 
 void* AllocateHost(std::size_t bytes);  // throws std::bad_alloc
 void FreeHost(void* p, std::size_t bytes) noexcept;

@@ -66,10 +66,19 @@ double TexelSolidAngle(int i, int j, int size) {
 }
 
 std::vector<double> FaceSolidAngles(int size) {
+  // TexelSolidAngle from the (size + 1)^2 corner terms, each computed once (the same values in
+  // the same order, so the same bits).
+  const std::size_t w = static_cast<std::size_t>(size) + 1;
+  std::vector<double> corner(w * w);
+  for (int j = 0; j <= size; ++j)
+    for (int i = 0; i <= size; ++i)
+      corner[j * w + i] = AreaElement(-1.0 + 2.0 * i / size, -1.0 + 2.0 * j / size);
   std::vector<double> table(static_cast<std::size_t>(size) * size);
   for (int j = 0; j < size; ++j)
-    for (int i = 0; i < size; ++i)
-      table[static_cast<std::size_t>(j) * size + i] = TexelSolidAngle(i, j, size);
+    for (int i = 0; i < size; ++i) {
+      const double* a = &corner[j * w + i];
+      table[static_cast<std::size_t>(j) * size + i] = a[0] - a[w] - a[1] + a[w + 1];
+    }
   return table;
 }
 

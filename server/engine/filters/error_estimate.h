@@ -31,6 +31,9 @@ struct ErrorEstimate {
 
 // Plans a budgeted output tries at most (ErrorEstimate::attempts).
 inline constexpr int kBudgetAttempts = 3;
+// Texels a budgeted output over its budget on the first sample is measured on again before it is
+// baked again (ErrorSampleTexels: the first sample's texels come first).
+inline constexpr int kBudgetRecheckSamples = 256;
 
 // The texels an error estimate samples: `count` of the 6 size^2 texels of a cube from a fixed
 // generator seeded by the size (the same bake gives the same manifest).

@@ -1,7 +1,12 @@
 #include "engine/image/image.h"
 
 #include <Imath/ImathBox.h>
+#include <OpenEXR/ImfChannelList.h>
 #include <OpenEXR/ImfCheckFile.h>
+#include <OpenEXR/ImfFrameBuffer.h>
+#include <OpenEXR/ImfHeader.h>
+#include <OpenEXR/ImfIO.h>
+#include <OpenEXR/ImfInputFile.h>
 #include <OpenImageIO/filesystem.h>
 #include <OpenImageIO/imageio.h>
 
@@ -9,6 +14,7 @@
 #include <cmath>
 #include <cstring>
 #include <optional>
+#include <stdexcept>
 #include <utility>
 #include <fstream>
 #include <memory>
@@ -217,11 +223,85 @@ ImageHeader ReadImageHeader(std::span<const std::byte> bytes, const LoadLimits& 
   return ImageHeader{spec.width, spec.height, spec.nchannels};
 }
 
+namespace {
+
+// An OpenEXR input stream over bytes in memory.
+class MemoryStream final : public Imf::IStream {
+ public:
+  explicit MemoryStream(std::span<const std::byte> bytes)
+      : Imf::IStream("memory"), bytes_(bytes) {}
+  bool read(char c[], int n) override {
+    if (n < 0 || static_cast<std::size_t>(n) > bytes_.size() - at_)
+      throw std::runtime_error("read past the end of the file");
+    std::memcpy(c, bytes_.data() + at_, static_cast<std::size_t>(n));
+    at_ += static_cast<std::size_t>(n);
+    return at_ < bytes_.size();
+  }
+  std::uint64_t tellg() override { return at_; }
+  void seekg(std::uint64_t pos) override {
+    if (pos > bytes_.size()) throw std::runtime_error("seek past the end of the file");
+    at_ = static_cast<std::size_t>(pos);
+  }
+
+ private:
+  std::span<const std::byte> bytes_;
+  std::size_t at_ = 0;
+};
+
+// The R, G, B channels of an OpenEXR file (first part, full-resolution level) decoded by OpenEXR
+// straight into the image, for files that have them by those names at full sampling; nothing
+// otherwise, or when OpenEXR refuses the file (DecodeImage then reads it through OpenImageIO,
+// which reports its own error). Several times faster than OpenImageIO's scanline reads (a
+// 1024x512 DWAB probe: 5 ms against ~65 ms), with the same values: both convert half to float
+// exactly.
+std::optional<Image> DecodeExrRgb(std::span<const std::byte> bytes) {
+  try {
+    MemoryStream stream(bytes);
+    Imf::InputFile file(stream);
+    const Imf::Header& header = file.header();
+    const Imath::Box2i dw = header.dataWindow();
+    const Imf::ChannelList& channels = header.channels();
+    const char* names[3] = {"R", "G", "B"};
+    for (const char* n : names) {
+      const Imf::Channel* c = channels.findChannel(n);
+      if (!c || c->xSampling != 1 || c->ySampling != 1) return std::nullopt;
+    }
+    Image img;
+    img.width = dw.max.x - dw.min.x + 1;
+    img.height = dw.max.y - dw.min.y + 1;
+    img.rgb.resize(static_cast<std::size_t>(img.width) * img.height * 3);
+    // Slices address pixel (x, y) of the data window as base + x * 12 + y * row.
+    const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(img.width) * 3 * sizeof(float);
+    char* origin = reinterpret_cast<char*>(img.rgb.data()) -
+                   static_cast<std::ptrdiff_t>(dw.min.x) * 3 * static_cast<std::ptrdiff_t>(sizeof(float)) -
+                   static_cast<std::ptrdiff_t>(dw.min.y) * row;
+    Imf::FrameBuffer fb;
+    for (int c = 0; c < 3; ++c) {
+      fb.insert(names[c], Imf::Slice(Imf::FLOAT, origin + c * sizeof(float), 3 * sizeof(float),
+                                     static_cast<std::size_t>(row)));
+    }
+    file.setFrameBuffer(fb);
+    file.readPixels(dw.min.y, dw.max.y);
+    return img;
+  } catch (const std::exception&) {
+    return std::nullopt;
+  }
+}
+
+}  // namespace
+
 Image DecodeImage(std::span<const std::byte> bytes, const LoadLimits& limits,
                   const std::string& name) {
   OIIO::Filesystem::IOMemReader proxy(const_cast<std::byte*>(bytes.data()), bytes.size());
   OIIO::ImageSpec spec;
   auto in = OpenImage(bytes, limits, name, proxy, spec, /*walk_file=*/true);
+  if (DetectImageFormat(bytes) == ImageFormat::kOpenExr) {
+    if (std::optional<Image> img = DecodeExrRgb(bytes);
+        img && img->width == spec.width && img->height == spec.height) {
+      in->close();
+      return std::move(*img);
+    }
+  }
   const int w = spec.width, h = spec.height, nc = spec.nchannels;
   // Pick R, G, B by name when present, else the first three (grey for 1-2 channels).
   int ch[3] = {0, std::min(1, nc - 1), std::min(2, nc - 1)};

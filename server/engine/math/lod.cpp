@@ -3,7 +3,10 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
+#include <mutex>
 #include <numbers>
+#include <string>
 
 #include "engine/base/errors.h"
 #include "engine/math/shininess.h"
@@ -516,8 +519,53 @@ SpecularLod SpecularLod::FromManifest(const nlohmann::json& j) {
   return lod;
 }
 
+namespace {
+
+SpecularLod FitSpecularLodUncached(LodParameter parameter, std::span<const LodLevel> levels,
+                                   double spectrum_exponent);
+
+// Fits already made in this process, by their inputs (a fit costs ~10 ms and a daemon sees the same
+// level specs over and over); dropped when kFitMemoMax are kept.
+constexpr std::size_t kFitMemoMax = 1024;
+std::mutex fit_memo_mutex;
+std::map<std::string, SpecularLod> fit_memo;
+
+std::string FitKey(LodParameter parameter, std::span<const LodLevel> levels,
+                   double spectrum_exponent) {
+  std::string key;
+  const auto put = [&key](const auto& v) {
+    key.append(reinterpret_cast<const char*>(&v), sizeof v);
+  };
+  put(parameter);
+  put(spectrum_exponent);
+  for (const LodLevel& l : levels) {
+    put(l.value);
+    put(l.size);
+    put(l.mirror);
+  }
+  return key;
+}
+
+}  // namespace
+
 SpecularLod FitSpecularLod(LodParameter parameter, std::span<const LodLevel> levels,
                            double spectrum_exponent) {
+  const std::string key = FitKey(parameter, levels, spectrum_exponent);
+  {
+    const std::lock_guard lock(fit_memo_mutex);
+    if (auto it = fit_memo.find(key); it != fit_memo.end()) return it->second;
+  }
+  SpecularLod lod = FitSpecularLodUncached(parameter, levels, spectrum_exponent);
+  const std::lock_guard lock(fit_memo_mutex);
+  if (fit_memo.size() >= kFitMemoMax) fit_memo.clear();
+  fit_memo.emplace(key, lod);
+  return lod;
+}
+
+namespace {
+
+SpecularLod FitSpecularLodUncached(LodParameter parameter, std::span<const LodLevel> levels,
+                                   double spectrum_exponent) {
   SpecularLod lod;
   lod.mapping = LodMapping::kFitted;
   lod.parameter = parameter;
@@ -600,6 +648,8 @@ SpecularLod FitSpecularLod(LodParameter parameter, std::span<const LodLevel> lev
   }
   return lod;
 }
+
+}  // namespace
 
 int FixedMappingLevelCount(LodMapping mapping, int top_size) {
   int log2_top = 0;

@@ -236,12 +236,22 @@ Program Runtime::Build(std::string_view name, const std::string& source) {
 }
 
 cl_program Runtime::ProgramFor(std::string_view name) {
-  std::lock_guard lock(mutex_);
-  if (auto it = programs_.find(name); it != programs_.end()) return it->second.get();
-  const auto t0 = Clock::now();
-  Program program = Build(name, ResolveKernelSource(std::string(name) + ".cl"));
-  records_.push_back({std::string(name), MsSince(t0)});
-  return programs_.emplace(std::string(name), std::move(program)).first->second.get();
+  std::shared_ptr<ProgramSlot> slot;
+  {
+    std::lock_guard lock(mutex_);
+    auto it = programs_.find(name);
+    if (it == programs_.end())
+      it = programs_.emplace(std::string(name), std::make_shared<ProgramSlot>()).first;
+    slot = it->second;
+  }
+  std::lock_guard build(slot->mutex);
+  if (!slot->program) {
+    const auto t0 = Clock::now();
+    slot->program = Build(name, ResolveKernelSource(std::string(name) + ".cl"));
+    std::lock_guard lock(mutex_);
+    records_.push_back({std::string(name), MsSince(t0)});
+  }
+  return slot->program.get();
 }
 
 Kernel Runtime::NewKernel(std::string_view name) {

@@ -14,6 +14,7 @@
 #pragma once
 
 #include <map>
+#include <memory>
 #include <mutex>
 #include <string>
 #include <string_view>
@@ -90,8 +91,14 @@ class Runtime {
   cl_device_id device_ = nullptr;
   Context context_;
   double init_ms_ = 0.0;
-  mutable std::mutex mutex_;
-  std::map<std::string, Program, std::less<>> programs_;
+  // One slot per program, built once under its own lock, so programs build side by side (a
+  // daemon's background build and a job's own need) and a built one never waits.
+  struct ProgramSlot {
+    std::mutex mutex;
+    Program program;
+  };
+  mutable std::mutex mutex_;  // guards programs_ (the map, not the slots) and records_
+  std::map<std::string, std::shared_ptr<ProgramSlot>, std::less<>> programs_;
   std::vector<BuildRecord> records_;
 };
 

@@ -157,9 +157,13 @@ BakeResult BakeStages(const Probe& probe, Job job, EngineContext& context, JobCo
           opencl::DeviceSource& d = finer ? *finer : *device;
           result.irradiance = opencl::IrradianceGather(d, size, plan.options, control);
           const auto te = Clock::now();
-          ErrorEstimate e = MeasureAgainstBruteForce(
-              d, lobe, *result.irradiance, kErrorSamples, budget,
-              "irradiance.tolerance: the spec's error budget (docs/opencl.md)");
+          const char* bound_source = "irradiance.tolerance: the spec's error budget (docs/opencl.md)";
+          ErrorEstimate e =
+              MeasureAgainstBruteForce(d, lobe, *result.irradiance, kErrorSamples, budget, bound_source);
+          if (e.value && *e.value > budget) {  // as BakeForBudget (phong_bake.cpp)
+            e = MeasureAgainstBruteForce(d, lobe, *result.irradiance, kBudgetRecheckSamples, budget,
+                                         bound_source);
+          }
           estimate_ms += MsSince(te);
           e.predicted = plan.predicted;
           e.attempts = attempt;

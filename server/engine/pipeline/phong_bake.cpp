@@ -44,11 +44,11 @@ void CheckDivides(const CubeMap& source, int size, std::size_t index, const char
 
 ErrorEstimate Measure(const LevelFilterContext& ctx, const ReferenceLobe& lobe, const CubeMap& out,
                       const std::vector<glm::dvec3>& directions, double bound,
-                      const char* bound_source) {
+                      const char* bound_source, int samples = kErrorSamples) {
   ErrorEstimate e;
   e.bound = bound;
   e.bound_source = bound_source;
-  const std::vector<std::size_t> texels = ErrorSampleTexels(out.size, kErrorSamples);
+  const std::vector<std::size_t> texels = ErrorSampleTexels(out.size, samples);
   const std::vector<glm::dvec3> all = directions.empty() ? CubeDirections(out.size) : directions;
   std::vector<glm::dvec3> dirs;
   for (std::size_t t : texels) dirs.push_back(all[t]);
@@ -108,8 +108,12 @@ void BakeForBudget(const LevelFilterContext& ctx, const ReferenceLobe& lobe,
   opencl::GgxBudgetPlan plan = opencl::GgxPlanForTolerance(tolerance, alpha, ctx.source.size);
   for (int attempt = 1;; ++attempt) {
     r.cube = gather(plan.options);
-    ErrorEstimate e = Measure(ctx, lobe, r.cube, dirs, budget,
-                              "specular.tolerance: the spec's error budget (docs/opencl.md)");
+    const char* source = "specular.tolerance: the spec's error budget (docs/opencl.md)";
+    ErrorEstimate e = Measure(ctx, lobe, r.cube, dirs, budget, source);
+    // Over the budget on 32 texels: measured again on kBudgetRecheckSamples (the same 32 first)
+    // before baking again, since a few texels beside a bright light can make 32 a poor sample.
+    if (e.value && *e.value > budget)
+      e = Measure(ctx, lobe, r.cube, dirs, budget, source, kBudgetRecheckSamples);
     e.predicted = plan.predicted;
     e.attempts = attempt;
     r.error_estimate = std::move(e);
