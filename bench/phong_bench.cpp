@@ -202,4 +202,68 @@ int PhongBench(const std::vector<std::string>& probes, const std::vector<int>& f
   return 0;
 }
 
+std::vector<PhongChainRow> PhongChainRows(const std::string& path, int face,
+                                          const std::vector<double>& budgets,
+                                          opencl::Runtime& runtime, Executor& ex) {
+  NullJobControl control;
+  InputOptions io;
+  io.face_size = face;
+  const Probe probe = LoadProbe(ReadFileBytes(path, {}), io, {}, path);
+  const CubeMap& cube = probe.cube;
+  const SourceTexels src = MakeSourceTexels(cube);
+  int levels = 1;
+  while ((face >> levels) >= 1) ++levels;
+  const std::vector<double> p = PhongChainExponents(face, levels);
+  opencl::DeviceSource device(runtime, cube, ex, 0);
+  device.Pyramid();
+  SpecularJob base;
+  base.lobe = Lobe::kPhong;
+  base.size = face;
+  // The reference at the directions each profile filters for (bent_phong bends its own).
+  std::vector<CubeMap> ref, bent_ref;
+  const auto t0 = Clock::now();
+  for (int m = 0; m < levels; ++m) ref.push_back(ReferenceAt(src, base, p[m], face >> m, ex));
+  std::vector<PhongChainRow> rows = {{"reference", 0, MsSince(t0), 0}};
+  SpecularJob bent = base;
+  bent.profile = Profile::kBentPhong;
+  for (int m = 0; m < levels; ++m) bent_ref.push_back(ReferenceAt(src, bent, p[m], face >> m, ex));
+  const auto run = [&](Profile profile, double budget) {
+    SpecularJob spec = base;
+    spec.profile = profile;
+    if (profile == Profile::kPhong || profile == Profile::kBentPhong) {
+      spec.cutoff_epsilon = kDefaultPhongCutoffEpsilon;
+      spec.tolerance = budget;
+    } else {
+      for (int m = 0; m < levels; ++m)
+        (void)PointLightBound(profile, p[m], face >> m, face, EdgeFixup::kNone, ex);
+    }
+    PhongChainRow row{std::string(ProfileName(profile)), budget, 0, 0};
+    std::vector<CubeMap> out;
+    for (int r = 0; r < kRepeats + 1; ++r) {  // the first run warms kernels up
+      out.clear();
+      const auto t1 = Clock::now();
+      for (int m = 0; m < levels; ++m) {
+        SpecularLevelJob level;
+        level.size = face >> m;
+        level.kernel.type = LevelKernel::Type::kPhong;
+        level.kernel.exponent = p[m];
+        const LevelFilterContext ctx{cube, &src, &device, ex, control, m + 1, levels,
+                                     static_cast<std::size_t>(m)};
+        out.push_back(FilterSpecularLevel(spec, level, ctx).cube);
+      }
+      const double t = MsSince(t1);
+      if (r == 1 || (r > 1 && t < row.ms)) row.ms = t;
+    }
+    const std::vector<CubeMap>& truth = profile == Profile::kBentPhong ? bent_ref : ref;
+    for (int m = 0; m < levels; ++m)
+      if ((face >> m) > 1) row.worst = std::max(row.worst, RelRms(out[m], truth[m]));
+    rows.push_back(row);
+  };
+  for (double b : budgets) run(Profile::kPhong, b);
+  for (double b : budgets) run(Profile::kBentPhong, b);
+  run(Profile::kBox, 0);
+  run(Profile::kGaussian, 0);
+  return rows;
+}
+
 }  // namespace probebake::bench

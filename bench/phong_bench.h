@@ -33,4 +33,19 @@ namespace probebake::bench {
 int PhongBench(const std::vector<std::string>& probes, const std::vector<int>& faces,
                engine::opencl::Runtime& runtime, engine::Executor& executor);
 
+// The resolution-matched Phong chain of `path` at source face `face` (no fix-up) per profile:
+// phong and bent_phong at each of `budgets` (specular.tolerance), box, gaussian; the chain's wall
+// time (fastest of 3, error estimates included) and its worst level of size >= 2 against the
+// float64 reference. The reference's own time is the row with profile "reference".
+struct PhongChainRow {
+  std::string profile;
+  double budget = 0;  // 0: not budgeted
+  double ms = 0;
+  double worst = 0;
+};
+std::vector<PhongChainRow> PhongChainRows(const std::string& path, int face,
+                                          const std::vector<double>& budgets,
+                                          engine::opencl::Runtime& runtime,
+                                          engine::Executor& executor);
+
 }  // namespace probebake::bench

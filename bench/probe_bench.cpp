@@ -63,6 +63,7 @@ struct Options {
   bool brute_force = false;        // --brute-force: the brute_force profile too (~15 s a probe)
   std::string csv;                 // --csv FILE: every row of the run
   bool bake_only = false;          // --bake-only: our bakes alone, no baselines (profiling)
+  int phong_chain = 0;             // --phong-chain S: the Phong family's chain at source S
 };
 
 // cmgen's level roughness (Filament tools/cmgen, lodToPerceptualRoughness): level i of L has
@@ -576,7 +577,9 @@ int main(int argc, char** argv) {
         o.face_sizes.push_back(std::stoi(v.substr(p, q - p)));
         p = q == std::string::npos ? v.size() : q + 1;
       }
-    } else if (s == "--bake-only")
+    } else if (s == "--phong-chain")
+      o.phong_chain = std::stoi(next());
+    else if (s == "--bake-only")
       o.bake_only = true;
     else if (s == "--brute-force")
       o.brute_force = true;
@@ -587,7 +590,8 @@ int main(int argc, char** argv) {
           "usage: %s PROBE... [--face 256] [--min-size 8] [--runs 5] [--samples 256]\n"
           "       [--cmgen /usr/bin/cmgen | --no-cmgen] [--cmgen-samples 256,512,1024,2048,4096]\n"
           "       [--budgets 1e-4,3e-4,1e-3,3e-3,1e-2,3e-2] [--brute-force]\n"
-          "       [--face-sizes 64,128,256,512,1024] [--csv FILE] [--bake-only]\n"
+          "       [--face-sizes 64,128,256,512,1024] [--phong-chain 64] [--csv FILE]\n"
+          "       [--bake-only]\n"
           "       [--cache-dir DIR] [--threads N] [--skip-startup]\n"
           "       [--phong [--phong-faces 32,64]]  (Phong family table, bench/phong_bench.h)\n",
           argv[0]);
@@ -615,6 +619,22 @@ int main(int argc, char** argv) {
     std::vector<Row> rows;
     for (const std::string& p : o.probes) BenchProbe(o, p, rt, ex, rows);
     if (!o.face_sizes.empty()) BenchFaceSizes(o, o.probes.front(), rt, ex, rows);
+    if (o.phong_chain > 0) {
+      // The Phong family on its resolution-matched chain (phong_bench.h), every probe.
+      for (const std::string& path : o.probes) {
+        const std::string name = fs::path(path).stem().string();
+        std::printf("\n== %s: Phong chain at source %d, per profile (budget): chain ms, worst "
+                    "level vs float64\n", name.c_str(), o.phong_chain);
+        for (const auto& r : probebake::bench::PhongChainRows(path, o.phong_chain, o.budgets, rt,
+                                                              ex)) {
+          std::printf("%-11s %-8.0e %9.1f ms %10.2e\n", r.profile.c_str(), r.budget, r.ms,
+                      r.worst);
+          Row row{name, "phong" + std::to_string(o.phong_chain) + ":" + r.profile, r.budget, r.ms};
+          if (r.profile != "reference") row.level_err = {r.worst};
+          rows.push_back(row);
+        }
+      }
+    }
     WriteRows(o.csv, rows);
     fs::remove_all(fs::temp_directory_path() /
                    ("probebake-bench-cmgen-" + std::to_string(getpid())));
