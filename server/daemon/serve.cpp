@@ -151,13 +151,17 @@ std::unique_ptr<engine::opencl::Runtime> OpenDevice(const ServeConfig& config, L
 // thread reaches it builds it itself (Runtime::ProgramFor, one build per program).
 std::jthread WarmDevice(engine::opencl::Runtime* opencl, Logger& logger) {
   if (!opencl) return {};
-  return std::jthread([opencl, &logger] {
+  return std::jthread([opencl, &logger](std::stop_token stop) {
     try {
       engine::Executor executor(1);
       const double warm_ms = engine::opencl::WarmUp(*opencl, executor);
-      // The other kernels (previews) at a lower priority: they must not slow a running bake.
+      // The other kernels (previews) at a lower priority: they must not slow a running bake. A
+      // shutdown stops between programs.
       ::setpriority(PRIO_PROCESS, static_cast<id_t>(::gettid()), 10);
-      opencl->BuildAll();
+      for (const engine::KernelSource& k : engine::EmbeddedKernelSources()) {
+        if (stop.stop_requested()) return;
+        if (k.name.ends_with(".cl")) opencl->ProgramFor(k.name.substr(0, k.name.size() - 3));
+      }
       double build_ms = 0;
       for (const auto& b : opencl->build_records()) build_ms += b.build_ms;
       logger.Info("opencl kernels ready", {{"build_ms", build_ms}, {"warm_ms", warm_ms}});
@@ -367,9 +371,9 @@ int Serve(ServeConfig config, const std::string& version) {
 
     std::vector<std::string> bound;
     const std::unique_ptr<grpc::Server> server = StartServer(config, service, logger, bound);
-    // Joined before the device goes (declared after it).
-    const std::jthread warm = WarmDevice(opencl.get(), logger);
     if (!server) return service::kExitUnavailable;
+    // Stopped and joined before the device goes (declared after it).
+    std::jthread warm = WarmDevice(opencl.get(), logger);
     for (const std::string& a : bound) {
       const bool loopback = a.rfind("127.", 0) == 0 || a.rfind("localhost:", 0) == 0 ||
                             a.rfind("[::1]", 0) == 0 || a.rfind("unix:", 0) == 0;

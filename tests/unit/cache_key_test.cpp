@@ -186,6 +186,16 @@ TEST(CacheKey, FieldsThatCannotChangeTheOutputLeaveTheKey) {
   const std::string windowed = Key(job, FixedIdentity(), "probe-bytes");
   job.sh->window_width = 3.0;  // the default width is the order
   EXPECT_EQ(Key(job, FixedIdentity(), "probe-bytes"), windowed);
+  // The budgets spelled out at their defaults; a budget for a profile that has none.
+  job = FixedJob();
+  job.irradiance->tolerance = engine::kDefaultIrradianceTolerance;
+  job.specular->tolerance = engine::kDefaultSpecularTolerance;
+  EXPECT_EQ(Key(job, FixedIdentity(), "probe-bytes"), base);
+  job = FixedJob();
+  job.specular->profile = engine::Profile::kReference;
+  const std::string reference = Key(job, FixedIdentity(), "probe-bytes");
+  job.specular->tolerance = 0.01;
+  EXPECT_EQ(Key(job, FixedIdentity(), "probe-bytes"), reference);
 }
 
 TEST(CacheKey, SixFacesAreKeyedAsTheFacesLayout) {

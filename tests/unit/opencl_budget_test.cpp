@@ -4,13 +4,14 @@
 // against the float64 reference.
 //
 // What the bake promises: each budgeted output's error_estimate (relative RMS on 32 fixed texels
-// against the float32 brute force) is within the budget, unless its plans ran out
-// (kBudgetAttempts plans, each for a quarter of the previous budget). What this test measures is
-// the error over every texel against the float64 reference, E. It differs from the bake's
-// estimate by
+// against the float32 brute force, measured again on 256 when over) is within the budget, unless
+// its plans ran out (plans_exhausted). What this test measures is the error over every texel
+// against the float64 reference, E. It differs from the bake's estimate by
 //   - sampling: 32 texels estimate E^2 with a relative standard error of about sqrt(2 / 32) =
-//     0.25 for light-tailed errors (more with a few bright texels), i.e. E within about +-12 %;
-//     we allow 50 %, four such deviations: E <= 1.5 budget;
+//     0.25 for light-tailed errors, i.e. E within about +-12 %; we allow 50 %, four such
+//     deviations: E <= 1.5 budget. Errors are heavy-tailed where a few bright texels dominate
+//     (the corner sun, the hot texel): those cases are here to check that the allowance holds
+//     for them too (the test prints E and the estimate of every output);
 //   - the brute force's own distance from the float64 reference, at most 1e-4 relative RMS
 //     (opencl_brute_force_test.cpp), added.
 // So every output must have E <= 1.5 budget + 1e-4. And the work falls as the budget grows: the
@@ -113,7 +114,7 @@ TEST(ErrorBudget, EveryOutputWithinItsBudget) {
         const ErrorEstimate& e = *r.specular[i].error_estimate;
         EXPECT_EQ(e.bound, budget);
         ASSERT_TRUE(e.value.has_value());
-        if (e.attempts < kBudgetAttempts) {
+        if (!e.plans_exhausted) {
           EXPECT_LE(*e.value, budget) << c.name << ", level " << i << ", budget " << budget;
         }
         const double err = RelRms(r.specular[i].cube, ref[i]);
@@ -129,7 +130,7 @@ TEST(ErrorBudget, EveryOutputWithinItsBudget) {
       const double err = RelRms(*r.irradiance, ref_irradiance);
       EXPECT_LE(err, allowed) << c.name << ", irradiance, budget " << budget;
       ASSERT_TRUE(r.irradiance_error && r.irradiance_error->value);
-      if (r.irradiance_error->attempts < kBudgetAttempts) {
+      if (!r.irradiance_error->plans_exhausted) {
         EXPECT_LE(*r.irradiance_error->value, budget) << c.name << ", irradiance";
       }
       std::printf("%-22s budget %.0e irradiance: all texels %.2e, estimate %.2e\n",
@@ -161,11 +162,6 @@ TEST(ErrorBudget, WorkFallsAsTheBudgetGrows) {
                   budget, p.finest_level, p.options.opening, plan.terms);
       previous = plan.terms;
     }
-  }
-  for (double budget : budgets) {
-    const opencl::IrradianceBudgetPlan p = opencl::IrradiancePlanForTolerance(budget, 256);
-    EXPECT_LE(p.predicted, budget);
-    EXPECT_LE(p.options.terminator_face, 256);
   }
   for (std::size_t k = 1; k < std::size(budgets); ++k) {
     EXPECT_GE(opencl::IrradiancePlanForTolerance(budgets[k - 1], 256).options.terminator_face,

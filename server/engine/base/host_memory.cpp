@@ -3,18 +3,20 @@
 #include <sys/mman.h>
 
 #include <cstdint>
-#include <map>
+#include <deque>
 #include <mutex>
+#include <utility>
 
 namespace probebake::engine::opencl {
 
 namespace {
 std::size_t Rounded(std::size_t bytes) { return (bytes + kHugePage - 1) / kHugePage * kHugePage; }
 
-// Freed large blocks kept for the next allocation of the same rounded size (at most
-// kHostPoolBytes in all), so the bakes of a daemon touch memory that is already mapped.
+// Freed large blocks kept for the next allocation of the same rounded size, oldest first; beyond
+// kHostPoolBytes in all the oldest are unmapped. The bakes of a daemon then touch memory that is
+// already mapped.
 std::mutex pool_mutex;
-std::multimap<std::size_t, void*> pool;
+std::deque<std::pair<std::size_t, void*>> pool;
 std::size_t pool_bytes = 0;
 }  // namespace
 
@@ -23,9 +25,10 @@ void* AllocateHost(std::size_t bytes) {
   const std::size_t size = Rounded(bytes);
   {
     const std::lock_guard lock(pool_mutex);
-    if (auto it = pool.find(size); it != pool.end()) {
+    for (auto it = pool.rbegin(); it != pool.rend(); ++it) {  // the newest first
+      if (it->first != size) continue;
       void* p = it->second;
-      pool.erase(it);
+      pool.erase(std::next(it).base());
       pool_bytes -= size;
       return p;
     }
@@ -52,15 +55,24 @@ void FreeHost(void* p, std::size_t bytes) noexcept {
     return;
   }
   const std::size_t size = Rounded(bytes);
-  {
+  std::deque<std::pair<std::size_t, void*>> evicted;
+  bool kept = false;
+  if (size <= kHostPoolBytes) {
     const std::lock_guard lock(pool_mutex);
-    if (pool_bytes + size <= kHostPoolBytes) {
-      pool.emplace(size, p);
+    try {
+      pool.emplace_back(size, p);
       pool_bytes += size;
-      return;
+      kept = true;
+      while (pool_bytes > kHostPoolBytes) {
+        evicted.push_back(pool.front());
+        pool_bytes -= pool.front().first;
+        pool.pop_front();
+      }
+    } catch (...) {  // no memory for the bookkeeping: unmap instead
     }
   }
-  ::munmap(p, size);
+  if (!kept) ::munmap(p, size);
+  for (const auto& [n, block] : evicted) ::munmap(block, n);
 }
 
 }  // namespace probebake::engine::opencl

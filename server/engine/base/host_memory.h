@@ -8,8 +8,9 @@
 // smaller blocks come from operator new aligned to kSmallAlignment. The alignment lets OpenCL use
 // a block in place (CL_MEM_USE_HOST_PTR) instead of copying it, and makes the kernels' vector
 // loads (float8, float16: up to 64-byte alignment) legal on it. Freed large blocks are kept, up to
-// kHostPoolBytes in all, for the next allocation of the same size (a bake's pyramid and plans
-// reuse the last bake's pages instead of faulting in fresh ones: ~10 ms a bake at face 256).
+// kHostPoolBytes in all (the oldest unmapped first), for the next allocation of the same rounded
+// size (a bake's pyramid and plans reuse the last bake's pages instead of faulting in fresh ones:
+// ~10 ms a bake at face 256).
 #pragma once
 
 #include <cstddef>

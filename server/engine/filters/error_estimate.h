@@ -23,14 +23,19 @@ struct ErrorEstimate {
   std::string against;                  // what `ref` is
   double bound = 0.0;                   // documented bound of the profile
   std::string bound_source;             // where the bound is established
-  // Budgeted profiles (hierarchical): the plan's modelled error and the plans tried (a measured
-  // value over the budget bakes again with a plan for a quarter of the budget, at most 3 plans).
+  // Budgeted profiles (hierarchical, phong, bent_phong): the plan's modelled error and the plans
+  // tried (a measured value over the budget bakes again with the plan for a quarter of the budget,
+  // at most kBudgetAttempts plans); plans_exhausted when the last plan was kept because no further
+  // one was allowed or the finer plan would have been the same.
   std::optional<double> predicted;
   int attempts = 0;
+  bool plans_exhausted = false;
 };
 
-// Plans a budgeted output tries at most (ErrorEstimate::attempts).
-inline constexpr int kBudgetAttempts = 3;
+// Plans a budgeted output tries at most (ErrorEstimate::attempts): one retry, since an estimate
+// over the budget is measured again on kBudgetRecheckSamples first (a retry is then rare, and the
+// admission estimate, cost.h, charges the first plan).
+inline constexpr int kBudgetAttempts = 2;
 // Texels a budgeted output over its budget on the first sample is measured on again before it is
 // baked again (ErrorSampleTexels: the first sample's texels come first).
 inline constexpr int kBudgetRecheckSamples = 256;

@@ -252,8 +252,8 @@ class MemoryStream final : public Imf::IStream {
 // straight into the image, for files that have them by those names at full sampling; nothing
 // otherwise, or when OpenEXR refuses the file (DecodeImage then reads it through OpenImageIO,
 // which reports its own error). Several times faster than OpenImageIO's scanline reads (a
-// 1024x512 DWAB probe: 5 ms against ~65 ms), with the same values: both convert half to float
-// exactly.
+// 1024x512 DWAB probe: 5 ms against ~65 ms), with the same values for half and float channels: both
+// convert half to float exactly.
 std::optional<Image> DecodeExrRgb(std::span<const std::byte> bytes) {
   try {
     MemoryStream stream(bytes);
@@ -264,7 +264,11 @@ std::optional<Image> DecodeExrRgb(std::span<const std::byte> bytes) {
     const char* names[3] = {"R", "G", "B"};
     for (const char* n : names) {
       const Imf::Channel* c = channels.findChannel(n);
-      if (!c || c->xSampling != 1 || c->ySampling != 1) return std::nullopt;
+      // UINT channels: OpenImageIO scales them to [0, 1] (its path keeps doing so).
+      if (!c || c->xSampling != 1 || c->ySampling != 1 ||
+          (c->type != Imf::HALF && c->type != Imf::FLOAT)) {
+        return std::nullopt;
+      }
     }
     Image img;
     img.width = dw.max.x - dw.min.x + 1;

@@ -201,7 +201,8 @@ CubeMap LatLongToCube(const Image& latlong, int size, double rotation_deg, Execu
   const double cr = std::cos(rot), sr = std::sin(rot);
   CubeMap cube(size);
   const int n = size * k;  // sub-texel grid per face
-  // Sub-sample solid angles from two rows of corner terms at a time (memory O(k), not O(n^2)):
+  // Sub-sample solid angles from the k + 1 rows of corner terms of one texel row (memory O(k n),
+  // not O(n^2)):
   // Omega = A(x0,y0) - A(x0,y1) - A(x1,y0) + A(x1,y1), A(x,y) = atan2(xy, sqrt(x^2+y^2+1)).
   const auto corner = [](double x, double y) {
     return std::atan2(x * y, std::sqrt(x * x + y * y + 1.0));
@@ -244,8 +245,8 @@ CubeMap LatLongToCube(const Image& latlong, int size, double rotation_deg, Execu
   };
   const std::size_t row_count = static_cast<std::size_t>(size);
   if (executor) {
-    // About 10 rows a chunk at face size 2048 (k = 2): a few ms each, so a cancel checked by the
-    // executor between chunks takes effect at once.
+    // About 2^17 sub-samples a chunk (2 rows of six faces at face size 2048, k = 2): a few ms
+    // each, so a cancel checked by the executor between chunks takes effect at once.
     const std::size_t grain = std::max<std::size_t>(
         1, (1u << 17) / (static_cast<std::size_t>(kFaceCount) * size * k * k));
     executor->ParallelFor(row_count, grain, rows);

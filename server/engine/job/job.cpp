@@ -152,7 +152,7 @@ void ResolveTolerance(Profile p, double fallback, const char* output,
   } else if (!(*tolerance >= kMinTolerance && *tolerance <= kMaxTolerance)) {
     throw EngineError(ErrorCode::kInvalidSpec,
                       std::string(output) + ".tolerance: " + std::to_string(*tolerance) +
-                          " is outside [1e-05, 0.1]");
+                          " is outside [0.0001, 0.1]");
   }
 }
 

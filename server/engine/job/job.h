@@ -72,7 +72,9 @@ struct InputOptions {
 
 // Error budgets of the hierarchical profiles (relative RMS against the reference; docs/opencl.md,
 // "Error budget"): the range a spec may ask for and the defaults.
-inline constexpr double kMinTolerance = 1e-5;
+// Below 1e-4 a budget can be neither planned for (the far term at the largest opening is 2.8e-5)
+// nor checked (the estimates' brute force is within 1e-4 of the reference).
+inline constexpr double kMinTolerance = 1e-4;
 inline constexpr double kMaxTolerance = 0.1;
 inline constexpr double kDefaultSpecularTolerance = 1e-3;
 inline constexpr double kDefaultIrradianceTolerance = 1e-3;

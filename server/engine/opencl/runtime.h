@@ -75,7 +75,8 @@ class Runtime {
   // (the buffer then lives in the host block, which must outlive it).
   Buffer NewBuffer(cl_mem_flags flags, std::size_t bytes, const void* host = nullptr);
 
-  // Builds every embedded kernel now (start-up), returning the build time of each.
+  // Builds every embedded kernel now, returning the time ProgramFor took for each (a program that
+  // another thread is building counts the wait; one already built, ~0).
   std::vector<BuildRecord> BuildAll();
   // Every build done so far, in order.
   std::vector<BuildRecord> build_records() const;

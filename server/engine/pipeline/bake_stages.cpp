@@ -133,8 +133,12 @@ BakeResult BakeStages(const Probe& probe, Job job, EngineContext& context, JobCo
   if (context.opencl &&
       (job.sh || (job.irradiance && NeedsOpenCl(job.irradiance->profile)) ||
        (job.specular && specular_filtered && NeedsOpenCl(job.specular->profile)))) {
+    // Irradiance moments down to the retry's plan (a quarter of the budget: the face doubles),
+    // so a retry needs no second device source.
     device.emplace(*context.opencl, probe.cube, executor,
-                   irradiance_plan ? irradiance_budget.options.terminator_face : 0);
+                   irradiance_plan ? std::min(2 * irradiance_budget.options.terminator_face,
+                                              probe.cube.size)
+                                   : 0);
   }
   result.timings_ms["prepare"] = MsSince(t0);
   double estimate_ms = 0.0;
@@ -147,36 +151,33 @@ BakeResult BakeStages(const Probe& probe, Job job, EngineContext& context, JobCo
     const int size = job.irradiance->size;
     switch (job.irradiance->profile) {
       case Profile::kHierarchical: {
-        // The plan for the budget, measured; a measured error over the budget bakes again with
-        // the plan for a quarter of it (on a pyramid with moments that fine).
+        // The plan for the budget, measured (again on more texels when over it); still over, one
+        // more plan for a quarter of the budget (its moments are in the device source).
         const double budget = *job.irradiance->tolerance;
-        double tolerance = budget;
         opencl::IrradianceBudgetPlan plan = irradiance_budget;
-        std::optional<opencl::DeviceSource> finer;
         for (int attempt = 1;; ++attempt) {
-          opencl::DeviceSource& d = finer ? *finer : *device;
-          result.irradiance = opencl::IrradianceGather(d, size, plan.options, control);
+          result.irradiance = opencl::IrradianceGather(*device, size, plan.options, control);
           const auto te = Clock::now();
           const char* bound_source = "irradiance.tolerance: the spec's error budget (docs/opencl.md)";
-          ErrorEstimate e =
-              MeasureAgainstBruteForce(d, lobe, *result.irradiance, kErrorSamples, budget, bound_source);
+          ErrorEstimate e = MeasureAgainstBruteForce(*device, lobe, *result.irradiance,
+                                                     kErrorSamples, budget, bound_source);
           if (e.value && *e.value > budget) {  // as BakeForBudget (phong_bake.cpp)
-            e = MeasureAgainstBruteForce(d, lobe, *result.irradiance, kBudgetRecheckSamples, budget,
-                                         bound_source);
+            e = MeasureAgainstBruteForce(*device, lobe, *result.irradiance, kBudgetRecheckSamples,
+                                         budget, bound_source);
           }
           estimate_ms += MsSince(te);
           e.predicted = plan.predicted;
           e.attempts = attempt;
           result.irradiance_error = std::move(e);
-          if (!result.irradiance_error->value || *result.irradiance_error->value <= budget ||
-              attempt == kBudgetAttempts) {
+          if (!result.irradiance_error->value || *result.irradiance_error->value <= budget) break;
+          const opencl::IrradianceBudgetPlan next =
+              opencl::IrradiancePlanForTolerance(budget / 4.0, probe.cube.size);
+          if (attempt == kBudgetAttempts ||
+              next.options.terminator_face == plan.options.terminator_face) {
+            result.irradiance_error->plans_exhausted = true;
             break;
           }
-          tolerance /= 4.0;
-          const int face = plan.options.terminator_face;
-          plan = opencl::IrradiancePlanForTolerance(tolerance, probe.cube.size);
-          if (plan.options.terminator_face == face) break;  // already the finest plan
-          finer.emplace(*context.opencl, probe.cube, executor, plan.options.terminator_face);
+          plan = next;
         }
         break;
       }

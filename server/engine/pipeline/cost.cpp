@@ -40,6 +40,14 @@ constexpr double kPreviewSeconds = 5.0;
 
 double CubeTexels(int size) { return 6.0 * static_cast<double>(size) * size; }
 
+// A gather's work at error budget `tolerance` relative to the default budget's, which the rates
+// above were measured at: the bench's whole bakes took 1.7x at 3e-4 and 3.1x at 1e-4 (docs/
+// opencl.md, "Benchmark"), sqrt(1e-3 / tolerance); larger budgets are charged as the default. A
+// retry plan (rare, error_estimate.h kBudgetAttempts) is bounded by the job's wall time limit.
+double BudgetWorkFactor(double tolerance) {
+  return std::max(1.0, std::sqrt(kDefaultSpecularTolerance / tolerance));
+}
+
 class Estimate {
  public:
   Estimate(const ProbeShape& shape, bool opencl) : shape_(shape), opencl_(opencl) {}
@@ -82,7 +90,10 @@ class Estimate {
       Output(field, out);
       if (job.irradiance->profile == Profile::kHierarchical) {
         Transient(field, kCosineGatherBaseBytes + out * kCosineGatherBytesPerTexel);
-        Add(field, 0.0, kIrradianceGatherBaseSeconds + out * kIrradianceGatherSecondsPerTexel);
+        Add(field, 0.0,
+            kIrradianceGatherBaseSeconds +
+                out * kIrradianceGatherSecondsPerTexel *
+                    BudgetWorkFactor(job.irradiance->tolerance.value_or(kDefaultIrradianceTolerance)));
       } else {
         AddPairs(field, job.irradiance->profile, out, source);
       }
@@ -105,7 +116,9 @@ class Estimate {
           case Profile::kPhong:
           case Profile::kBentPhong:
             Transient(field, out * kGgxGatherBytesPerTexel);
-            Add(field, 0.0, out * kGatherSecondsPerTexel);
+            Add(field, 0.0,
+                out * kGatherSecondsPerTexel *
+                    BudgetWorkFactor(job.specular->tolerance.value_or(kDefaultSpecularTolerance)));
             break;
           case Profile::kBox:
           case Profile::kGaussian:

@@ -99,10 +99,12 @@ opencl::DeviceSource& Device(const LevelFilterContext& ctx, Profile profile) {
 // A budgeted level (job.h IsBudgeted): `gather` with the plan for the spec's budget (gather_plan.h
 // GgxPlanForTolerance at the lobe's `alpha`), measured; a measured error over the budget gathers
 // again with the plan for a quarter of it, at most kBudgetAttempts plans.
+// `plan_matters` is false where the gather does not use the plan (a Phong lobe of p <
+// kPhongDirectBelow is summed directly), so a retry would bake the same bytes.
 template <typename Gather>
 void BakeForBudget(const LevelFilterContext& ctx, const ReferenceLobe& lobe,
                    const std::vector<glm::dvec3>& dirs, const SpecularJob& spec, double alpha,
-                   LevelFilterResult& r, Gather gather) {
+                   bool plan_matters, LevelFilterResult& r, Gather gather) {
   const double budget = spec.tolerance.value_or(kDefaultSpecularTolerance);
   double tolerance = budget;
   opencl::GgxBudgetPlan plan = opencl::GgxPlanForTolerance(tolerance, alpha, ctx.source.size);
@@ -117,15 +119,14 @@ void BakeForBudget(const LevelFilterContext& ctx, const ReferenceLobe& lobe,
     e.predicted = plan.predicted;
     e.attempts = attempt;
     r.error_estimate = std::move(e);
-    if (!r.error_estimate->value || *r.error_estimate->value <= budget ||
-        attempt == kBudgetAttempts) {
-      return;
-    }
+    if (!r.error_estimate->value || *r.error_estimate->value <= budget) return;
     tolerance /= 4.0;
     const opencl::GgxBudgetPlan next = opencl::GgxPlanForTolerance(tolerance, alpha, ctx.source.size);
-    if (next.finest_level == plan.finest_level && next.options.opening == plan.options.opening &&
-        next.options.horizon_face == plan.options.horizon_face) {
-      return;  // already the finest plan
+    if (attempt == kBudgetAttempts || !plan_matters ||
+        (next.finest_level == plan.finest_level && next.options.opening == plan.options.opening &&
+         next.options.horizon_face == plan.options.horizon_face)) {
+      r.error_estimate->plans_exhausted = true;  // no finer plan to try
+      return;
     }
     plan = next;
   }
@@ -383,7 +384,8 @@ LevelFilterResult FilterSpecularLevel(const SpecularJob& spec, const SpecularLev
     }
     case Profile::kHierarchical: {
       opencl::DeviceSource& device = Device(ctx, spec.profile);
-      BakeForBudget(ctx, lobe, dirs, spec, k.alpha, r, [&](const opencl::GgxPlanOptions& plan) {
+      BakeForBudget(ctx, lobe, dirs, spec, k.alpha, true, r,
+                    [&](const opencl::GgxPlanOptions& plan) {
         return dirs.empty() ? opencl::GgxGather(device, k.alpha, size, plan, ctx.control)
                             : opencl::GgxGatherAt(device, k.alpha, size, dirs, plan, ctx.control);
       });
@@ -395,7 +397,8 @@ LevelFilterResult FilterSpecularLevel(const SpecularJob& spec, const SpecularLev
       opencl::DeviceSource& device = Device(ctx, spec.profile);
       opencl::PhongGatherOptions options;
       options.cutoff_epsilon = spec.cutoff_epsilon.value_or(kDefaultPhongCutoffEpsilon);
-      BakeForBudget(ctx, lobe, dirs, spec, opencl::PhongPlanAlpha(k.exponent), r,
+      BakeForBudget(ctx, lobe, dirs, spec, opencl::PhongPlanAlpha(k.exponent),
+                    k.exponent >= opencl::kPhongDirectBelow, r,
                     [&](const opencl::GgxPlanOptions& plan) {
                       options.plan = plan;
                       return opencl::PhongGather(device, k.exponent, size, dirs, options,
