@@ -50,6 +50,7 @@ nlohmann::json EstimateJson(const ErrorEstimate& e) {
   if (e.max_texel) j["max_texel"] = *e.max_texel;
   if (e.predicted) j["predicted"] = *e.predicted;
   if (e.attempts > 0) j["attempts"] = e.attempts;
+  if (e.plans_exhausted) j["plans_exhausted"] = true;
   return j;
 }
 
