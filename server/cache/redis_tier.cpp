@@ -38,14 +38,23 @@ bool RedisTier::available() const {
   return !down_;
 }
 
+std::uint64_t& RedisTier::SeenOutages(RedisConnection& conn) {
+  return &conn == &reader_ ? reader_outages_ : &conn == &writer_ ? writer_outages_ : leaser_outages_;
+}
+
 bool RedisTier::Ready(RedisConnection& conn) {
+  std::uint64_t outages = 0;
   {
     std::lock_guard lock(health_mutex_);
     if (down_ && Clock::now() < retry_at_) return false;
+    outages = outages_;
   }
-  if (conn.connected()) return true;
+  std::uint64_t& seen = SeenOutages(conn);
+  if (conn.connected() && seen == outages) return true;
   try {
+    conn.Close();
     conn.Connect(address_, options_.timeout);
+    seen = outages;
     return true;
   } catch (const RedisError& e) {
     Failed(e);
@@ -60,6 +69,7 @@ void RedisTier::Failed(const std::exception& e) {
     std::lock_guard lock(health_mutex_);
     if (!down_) {
       down_ = true;
+      ++outages_;
       first = true;
       backoff_ = kFirstBackoff;
     } else {

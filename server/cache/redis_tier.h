@@ -86,8 +86,11 @@ class RedisTier final : public SharedTier {
   };
   using Clock = std::chrono::steady_clock;
 
-  // Connects `conn` if needed; false while the tier is off and the backoff has not passed.
+  // Connects `conn` if needed; false while the tier is off and the backoff has not passed. A
+  // connection made before the last outage began is made again: its socket may be the dead
+  // server's, and its first use would fail and start a new outage.
   bool Ready(RedisConnection& conn);
+  std::uint64_t& SeenOutages(RedisConnection& conn);
   void Failed(const std::exception& e);
   void Succeeded();
   void Write(RedisConnection& conn, const Pending& p);
@@ -102,14 +105,19 @@ class RedisTier final : public SharedTier {
   CacheCounters& counters_;
   const SharedTierLog log_;
 
+  // Each connection with the outage count when it was made (guarded as the connection is).
   std::mutex read_mutex_;  // guards reader_
   RedisConnection reader_;
+  std::uint64_t reader_outages_ = 0;
   RedisConnection writer_;  // the worker's
+  std::uint64_t writer_outages_ = 0;
   std::mutex lease_mutex_;  // guards leaser_
   RedisConnection leaser_;
+  std::uint64_t leaser_outages_ = 0;
 
   mutable std::mutex health_mutex_;  // guards the outage state below
   bool down_ = false;
+  std::uint64_t outages_ = 0;  // outages begun
   Clock::time_point retry_at_{};
   std::chrono::milliseconds backoff_{100};
 
