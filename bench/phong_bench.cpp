@@ -61,6 +61,34 @@ CubeMap ReferenceAt(const SourceTexels& src, const SpecularJob& spec, double p, 
 
 constexpr int kRepeats = 3;
 
+// A probe at source face `face` with what its resolution-matched Phong chain needs: the float64
+// texels, the chain's exponents (levels = log2 face + 1) and the device source with its pyramid.
+struct ChainSource {
+  ChainSource(const std::string& path, int face, opencl::Runtime& runtime, Executor& ex)
+      : probe(Load(path, face)),
+        src(MakeSourceTexels(probe.cube)),
+        levels(LevelCount(face)),
+        p(PhongChainExponents(face, levels)),
+        device(runtime, probe.cube, ex, 0) {
+    device.Pyramid();
+  }
+  static Probe Load(const std::string& path, int face) {
+    InputOptions io;
+    io.face_size = face;
+    return LoadProbe(ReadFileBytes(path, {}), io, {}, path);
+  }
+  static int LevelCount(int face) {
+    int n = 1;
+    while ((face >> n) >= 1) ++n;
+    return n;
+  }
+  const Probe probe;
+  const SourceTexels src;
+  const int levels;
+  const std::vector<double> p;
+  opencl::DeviceSource device;
+};
+
 }  // namespace
 
 int PhongBench(const std::vector<std::string>& probes, const std::vector<int>& faces,
@@ -78,16 +106,12 @@ int PhongBench(const std::vector<std::string>& probes, const std::vector<int>& f
   for (const std::string& path : probes) {
     for (int face : faces) {
       std::string per_level;  // the per-level seam rows, printed after the main table
-      InputOptions io;
-      io.face_size = face;
-      const Probe probe = LoadProbe(ReadFileBytes(path, {}), io, {}, path);
-      const CubeMap& cube = probe.cube;
-      const SourceTexels src = MakeSourceTexels(cube);
-      int levels = 1;
-      while ((face >> levels) >= 1) ++levels;
-      const std::vector<double> p = PhongChainExponents(face, levels);
-      opencl::DeviceSource device(runtime, cube, ex, 0);
-      device.Pyramid();
+      ChainSource chain(path, face, runtime, ex);
+      const CubeMap& cube = chain.probe.cube;
+      const SourceTexels& src = chain.src;
+      const int levels = chain.levels;
+      const std::vector<double>& p = chain.p;
+      opencl::DeviceSource& device = chain.device;
       std::printf("\n%s, source %dx%dx6, chain of %d levels (p = %.0f .. %.4g), %u threads\n",
                   path.c_str(), face, face, levels, p[0], p.back(), ex.threads());
       // Warm-up: PoCL compiles each kernel at its first launch; keep that out of the timings.
@@ -206,16 +230,12 @@ std::vector<PhongChainRow> PhongChainRows(const std::string& path, int face,
                                           const std::vector<double>& budgets,
                                           opencl::Runtime& runtime, Executor& ex) {
   NullJobControl control;
-  InputOptions io;
-  io.face_size = face;
-  const Probe probe = LoadProbe(ReadFileBytes(path, {}), io, {}, path);
-  const CubeMap& cube = probe.cube;
-  const SourceTexels src = MakeSourceTexels(cube);
-  int levels = 1;
-  while ((face >> levels) >= 1) ++levels;
-  const std::vector<double> p = PhongChainExponents(face, levels);
-  opencl::DeviceSource device(runtime, cube, ex, 0);
-  device.Pyramid();
+  ChainSource chain(path, face, runtime, ex);
+  const CubeMap& cube = chain.probe.cube;
+  const SourceTexels& src = chain.src;
+  const int levels = chain.levels;
+  const std::vector<double>& p = chain.p;
+  opencl::DeviceSource& device = chain.device;
   SpecularJob base;
   base.lobe = Lobe::kPhong;
   base.size = face;

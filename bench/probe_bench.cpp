@@ -22,6 +22,7 @@
 #include <map>
 #include <random>
 #include <string>
+#include <type_traits>
 #include <vector>
 
 #include "engine/pipeline/bake.h"
@@ -496,7 +497,8 @@ void BenchFaceSizes(const Options& o, const std::string& path, opencl::Runtime& 
     std::vector<double> x, y;
     for (std::size_t k = 0; k < lx.size(); ++k)
       if (std::exp(lx[k]) >= 255.0) x.push_back(lx[k]), y.push_back(ly[k]);
-    if (x.size() < 2) x = lx, y = ly;
+    const bool all = x.size() < 2;
+    if (all) x = lx, y = ly;
     double mx = 0, my = 0;
     for (std::size_t k = 0; k < x.size(); ++k) mx += x[k], my += y[k];
     mx /= static_cast<double>(x.size());
@@ -504,8 +506,22 @@ void BenchFaceSizes(const Options& o, const std::string& path, opencl::Runtime& 
     double sxy = 0, sxx = 0;
     for (std::size_t k = 0; k < x.size(); ++k)
       sxy += (x[k] - mx) * (y[k] - my), sxx += (x[k] - mx) * (x[k] - mx);
-    std::printf("fitted growth: time ~ face^%.2f (faces >= 256; texels ~ face^2)\n", sxy / sxx);
+    std::printf("fitted growth: time ~ face^%.2f (%s; texels ~ face^2)\n", sxy / sxx,
+                all ? "every face size" : "faces >= 256");
   }
+}
+
+// "a,b,c" as numbers of type T.
+template <typename T>
+std::vector<T> ParseList(const std::string& v) {
+  std::vector<T> out;
+  for (std::size_t p = 0; p < v.size();) {
+    const std::size_t q = v.find(',', p);
+    const std::string item = v.substr(p, q - p);
+    out.push_back(static_cast<T>(std::is_integral_v<T> ? std::stoi(item) : std::stod(item)));
+    p = q == std::string::npos ? v.size() : q + 1;
+  }
+  return out;
 }
 
 }  // namespace
@@ -531,15 +547,9 @@ int main(int argc, char** argv) {
       o.samples = std::stoul(next());
     else if (s == "--cmgen")
       o.cmgen = next();
-    else if (s == "--cmgen-samples") {
-      o.cmgen_samples.clear();
-      std::string v = next();
-      for (std::size_t p = 0; p < v.size();) {
-        const std::size_t q = v.find(',', p);
-        o.cmgen_samples.push_back(std::stoi(v.substr(p, q - p)));
-        p = q == std::string::npos ? v.size() : q + 1;
-      }
-    } else if (s == "--no-cmgen") {
+    else if (s == "--cmgen-samples")
+      o.cmgen_samples = ParseList<int>(next());
+    else if (s == "--no-cmgen") {
       o.cmgen.clear();
       o.cmgen_samples.clear();
     } else if (s == "--cache-dir")
@@ -552,32 +562,13 @@ int main(int argc, char** argv) {
       o.skip_startup = true;
     else if (s == "--phong")
       o.phong = true;
-    else if (s == "--phong-faces") {
-      o.phong_faces.clear();
-      std::string v = next();
-      for (std::size_t p = 0; p < v.size();) {
-        const std::size_t q = v.find(',', p);
-        o.phong_faces.push_back(std::stoi(v.substr(p, q - p)));
-        p = q == std::string::npos ? v.size() : q + 1;
-      }
-    }
-    else if (s == "--budgets") {
-      o.budgets.clear();
-      std::string v = next();
-      for (std::size_t p = 0; p < v.size();) {
-        const std::size_t q = v.find(',', p);
-        o.budgets.push_back(std::stod(v.substr(p, q - p)));
-        p = q == std::string::npos ? v.size() : q + 1;
-      }
-    } else if (s == "--face-sizes") {
-      o.face_sizes.clear();
-      std::string v = next();
-      for (std::size_t p = 0; p < v.size();) {
-        const std::size_t q = v.find(',', p);
-        o.face_sizes.push_back(std::stoi(v.substr(p, q - p)));
-        p = q == std::string::npos ? v.size() : q + 1;
-      }
-    } else if (s == "--phong-chain")
+    else if (s == "--phong-faces")
+      o.phong_faces = ParseList<int>(next());
+    else if (s == "--budgets")
+      o.budgets = ParseList<double>(next());
+    else if (s == "--face-sizes")
+      o.face_sizes = ParseList<int>(next());
+    else if (s == "--phong-chain")
       o.phong_chain = std::stoi(next());
     else if (s == "--bake-only")
       o.bake_only = true;
