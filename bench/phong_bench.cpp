@@ -267,8 +267,8 @@ std::vector<PhongChainRow> PhongChainRows(const std::string& path, int face,
         level.size = face >> m;
         level.kernel.type = LevelKernel::Type::kPhong;
         level.kernel.exponent = p[m];
-        const LevelFilterContext ctx{cube, &src, &device, ex, control, m + 1, levels,
-                                     static_cast<std::size_t>(m)};
+        const LevelFilterContext ctx{cube,    &src,  &device, ex,
+                                     control, m + 1, levels,  static_cast<std::size_t>(m)};
         out.push_back(FilterSpecularLevel(spec, level, ctx).cube);
       }
       const double t = MsSince(t1);

@@ -25,14 +25,14 @@
 #include <type_traits>
 #include <vector>
 
-#include "engine/pipeline/bake.h"
-#include "engine/cubemap/cubemap.h"
 #include "engine/base/executor.h"
+#include "engine/cubemap/cubemap.h"
+#include "engine/filters/reference.h"
 #include "engine/image/image.h"
+#include "engine/image/probe.h"
 #include "engine/opencl/filters.h"
 #include "engine/opencl/runtime.h"
-#include "engine/image/probe.h"
-#include "engine/filters/reference.h"
+#include "engine/pipeline/bake.h"
 #include "phong_bench.h"
 
 namespace {
@@ -60,11 +60,11 @@ struct Options {
   bool phong = false;                 // --phong: the Phong family table (phong_bench.h)
   std::vector<int> phong_faces = {32, 64};
   std::vector<double> budgets = {1e-4, 3e-4, 1e-3, 3e-3, 1e-2, 3e-2};
-  std::vector<int> face_sizes;     // --face-sizes: cost against face size
-  bool brute_force = false;        // --brute-force: the brute_force profile too (~15 s a probe)
-  std::string csv;                 // --csv FILE: every row of the run
-  bool bake_only = false;          // --bake-only: our bakes alone, no baselines (profiling)
-  int phong_chain = 0;             // --phong-chain S: the Phong family's chain at source S
+  std::vector<int> face_sizes;  // --face-sizes: cost against face size
+  bool brute_force = false;     // --brute-force: the brute_force profile too (~15 s a probe)
+  std::string csv;              // --csv FILE: every row of the run
+  bool bake_only = false;       // --bake-only: our bakes alone, no baselines (profiling)
+  int phong_chain = 0;          // --phong-chain S: the Phong family's chain at source S
 };
 
 // cmgen's level roughness (Filament tools/cmgen, lodToPerceptualRoughness): level i of L has
@@ -337,8 +337,8 @@ void BenchProbe(const Options& o, const std::string& path, opencl::Runtime& rt, 
     for (double budget : o.budgets) {
       BakeResult result;
       double first = 0;
-      const double ms = TimeBake(probe, ChainJob(o.face, o.min_size, budget), context, o.runs,
-                                 &result, &first);
+      const double ms =
+          TimeBake(probe, ChainJob(o.face, o.min_size, budget), context, o.runs, &result, &first);
       std::printf("budget %-8.0e bake median %6.1f ms (first %.0f), stages of the last:", budget,
                   ms, first);
       for (const auto& [k, v] : result.timings_ms) std::printf(" %s %.1f", k.c_str(), v);
@@ -359,9 +359,8 @@ void BenchProbe(const Options& o, const std::string& path, opencl::Runtime& rt, 
     const int size = *chain.specular->levels[i].size;
     samples.push_back(ReferenceSample(src, ReferenceLobe{ReferenceKernel::kGgx, 0.0, r * r}, size,
                                       o.samples, ex));
-    total_ref_s +=
-        samples.back().ms / 1000.0 * (6.0 * size * size) /
-        static_cast<double>(samples.back().texels.size());
+    total_ref_s += samples.back().ms / 1000.0 * (6.0 * size * size) /
+                   static_cast<double>(samples.back().texels.size());
     alphas.push_back(r * r);
     sizes.push_back(size);
   }
@@ -379,14 +378,15 @@ void BenchProbe(const Options& o, const std::string& path, opencl::Runtime& rt, 
   };
 
   // Our bake per budget.
-  std::printf("budget   | bake median first | worst level | per filtered level (rel. RMS vs float64)"
-              "            | irradiance | plans tried, manifest value / predicted of the worst\n");
+  std::printf(
+      "budget   | bake median first | worst level | per filtered level (rel. RMS vs float64)"
+      "            | irradiance | plans tried, manifest value / predicted of the worst\n");
   for (double budget : o.budgets) {
     BakeResult result;
     double first = 0;
     Row row{name, "hierarchical", budget};
-    row.ms = TimeBake(probe, ChainJob(o.face, o.min_size, budget), context, o.runs, &result,
-                      &first);
+    row.ms =
+        TimeBake(probe, ChainJob(o.face, o.min_size, budget), context, o.runs, &result, &first);
     score(result, row);
     rows.push_back(row);
     double value = 0, predicted = 0;
@@ -402,15 +402,15 @@ void BenchProbe(const Options& o, const std::string& path, opencl::Runtime& rt, 
     std::printf(" | %9.2e | ", row.irradiance_err);
     for (const SpecularLevelResult& l : result.specular)
       if (l.error_estimate) std::printf("%d", l.error_estimate->attempts);
-    std::printf(" %d, %.2e / %.2e\n", result.irradiance_error ? result.irradiance_error->attempts : 0,
-                value, predicted);
+    std::printf(" %d, %.2e / %.2e\n",
+                result.irradiance_error ? result.irradiance_error->attempts : 0, value, predicted);
     std::fflush(stdout);
   }
   if (o.brute_force) {
     BakeResult result;
     Row row{name, "brute_force", 0};
-    row.ms = TimeBake(probe, ChainJob(o.face, o.min_size, 0, Profile::kBruteForce), context, 0,
-                      &result);
+    row.ms =
+        TimeBake(probe, ChainJob(o.face, o.min_size, 0, Profile::kBruteForce), context, 0, &result);
     score(result, row);
     rows.push_back(row);
     std::printf("brute_force (specular; irradiance hierarchical): %.0f ms, worst level %.2e\n",
@@ -420,18 +420,18 @@ void BenchProbe(const Options& o, const std::string& path, opencl::Runtime& rt, 
     Row row{name, "reference", 0};
     row.ms = total_ref_s * 1000.0;
     rows.push_back(row);
-    std::printf("float64 reference (all levels and irradiance, extrapolated from %zu samples per "
-                "output): %.1f s\n",
-                o.samples, total_ref_s);
+    std::printf(
+        "float64 reference (all levels and irradiance, extrapolated from %zu samples per "
+        "output): %.1f s\n",
+        o.samples, total_ref_s);
   }
   // cmgen at each sample count, same cube, same levels.
   for (int k : o.cmgen_samples) {
     if (o.cmgen.empty()) break;
     double ms = 0;
-    const std::vector<CubeMap> c =
-        RunCmgen(o, probe.cube, o.min_size, k,
-                 fs::temp_directory_path() / ("probebake-bench-cmgen-" + std::to_string(getpid())),
-                 &ms);
+    const std::vector<CubeMap> c = RunCmgen(
+        o, probe.cube, o.min_size, k,
+        fs::temp_directory_path() / ("probebake-bench-cmgen-" + std::to_string(getpid())), &ms);
     Row row{name, "cmgen", static_cast<double>(k), ms};
     std::size_t n = 0;
     for (std::size_t i = 1; i < c.size() && n < samples.size(); ++i, ++n) {
@@ -484,8 +484,8 @@ void BenchFaceSizes(const Options& o, const std::string& path, opencl::Runtime& 
     const Probe probe = LoadProbe(ReadFileBytes(path, {}), io, {}, path);
     BakeResult result;
     Row row{name, "face_size", static_cast<double>(face)};
-    row.ms = TimeBake(probe, ChainJob(face, o.min_size, 0), context, std::max(1, o.runs / 2),
-                      &result);
+    row.ms =
+        TimeBake(probe, ChainJob(face, o.min_size, 0), context, std::max(1, o.runs / 2), &result);
     rows.push_back(row);
     std::printf("face %5d: %8.0f ms\n", face, row.ms);
     lx.push_back(std::log(face));
@@ -614,12 +614,13 @@ int main(int argc, char** argv) {
       // The Phong family on its resolution-matched chain (phong_bench.h), every probe.
       for (const std::string& path : o.probes) {
         const std::string name = fs::path(path).stem().string();
-        std::printf("\n== %s: Phong chain at source %d, per profile (budget): chain ms, worst "
-                    "level vs float64\n", name.c_str(), o.phong_chain);
-        for (const auto& r : probebake::bench::PhongChainRows(path, o.phong_chain, o.budgets, rt,
-                                                              ex)) {
-          std::printf("%-11s %-8.0e %9.1f ms %10.2e\n", r.profile.c_str(), r.budget, r.ms,
-                      r.worst);
+        std::printf(
+            "\n== %s: Phong chain at source %d, per profile (budget): chain ms, worst "
+            "level vs float64\n",
+            name.c_str(), o.phong_chain);
+        for (const auto& r :
+             probebake::bench::PhongChainRows(path, o.phong_chain, o.budgets, rt, ex)) {
+          std::printf("%-11s %-8.0e %9.1f ms %10.2e\n", r.profile.c_str(), r.budget, r.ms, r.worst);
           Row row{name, "phong" + std::to_string(o.phong_chain) + ":" + r.profile, r.budget, r.ms};
           if (r.profile != "reference") row.level_err = {r.worst};
           rows.push_back(row);

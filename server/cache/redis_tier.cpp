@@ -39,7 +39,9 @@ bool RedisTier::available() const {
 }
 
 std::uint64_t& RedisTier::SeenOutages(RedisConnection& conn) {
-  return &conn == &reader_ ? reader_outages_ : &conn == &writer_ ? writer_outages_ : leaser_outages_;
+  return &conn == &reader_   ? reader_outages_
+         : &conn == &writer_ ? writer_outages_
+                             : leaser_outages_;
 }
 
 bool RedisTier::Ready(RedisConnection& conn) {

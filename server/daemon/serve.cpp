@@ -1,8 +1,5 @@
 #include "daemon/serve.h"
 
-#include <sys/resource.h>
-#include <unistd.h>
-
 #include <grpcpp/ext/proto_server_reflection_plugin.h>
 #include <grpcpp/grpcpp.h>
 #include <grpcpp/health_check_service_interface.h>
@@ -11,6 +8,7 @@
 #include <grpcpp/security/tls_credentials_options.h>
 #include <prometheus/exposer.h>
 #include <signal.h>
+#include <sys/resource.h>
 #include <unistd.h>
 
 #include <CLI/CLI.hpp>
@@ -27,8 +25,8 @@
 #include "contract/user_paths.h"
 #include "daemon/process.h"
 #include "engine/base/errors.h"
-#include "engine/opencl/kernel_sources.h"
 #include "engine/opencl/filters.h"
+#include "engine/opencl/kernel_sources.h"
 #include "engine/opencl/runtime.h"
 #include "service/engine_context.h"
 #include "service/exit_codes.h"

@@ -39,7 +39,7 @@ using test_support::ProbeOfCube;
 using test_support::TestExecutor;
 using test_support::TestRuntime;
 
-constexpr double kSampling = 1.5;         // see the file comment
+constexpr double kSampling = 1.5;          // see the file comment
 constexpr double kBruteForceBound = 1e-4;  // opencl_brute_force_test.cpp
 
 double RelRms(const CubeMap& out, const CubeMap& ref) {
@@ -92,9 +92,8 @@ TEST(ErrorBudget, EveryOutputWithinItsBudget) {
           src, ReferenceLobe{ReferenceKernel::kGgx, 0.0, l.roughness * l.roughness},
           std::min(l.size, c.cube.size), executor, control, "ref", 0, 0));
     }
-    const CubeMap ref_irradiance =
-        ReferenceFilterCube(src, ReferenceLobe{ReferenceKernel::kCosine}, 16, executor, control,
-                            "ref", 0, 0);
+    const CubeMap ref_irradiance = ReferenceFilterCube(src, ReferenceLobe{ReferenceKernel::kCosine},
+                                                       16, executor, control, "ref", 0, 0);
     const Probe probe = ProbeOfCube(c.cube);
     for (double budget : {3e-4, 1e-3, 1e-2}) {
       Job job;
@@ -119,13 +118,13 @@ TEST(ErrorBudget, EveryOutputWithinItsBudget) {
         }
         const double err = RelRms(r.specular[i].cube, ref[i]);
         EXPECT_LE(err, allowed) << c.name << ", level " << i << " (roughness "
-                                << kLevels[i].roughness << "), budget " << budget
-                                << ", estimate " << *e.value << ", predicted "
-                                << e.predicted.value_or(-1) << ", plans " << e.attempts;
-        std::printf("%-22s budget %.0e level %zu: all texels %.2e, estimate %.2e, predicted "
-                    "%.2e, plans %d\n",
-                    c.name.c_str(), budget, i, err, *e.value, e.predicted.value_or(-1),
-                    e.attempts);
+                                << kLevels[i].roughness << "), budget " << budget << ", estimate "
+                                << *e.value << ", predicted " << e.predicted.value_or(-1)
+                                << ", plans " << e.attempts;
+        std::printf(
+            "%-22s budget %.0e level %zu: all texels %.2e, estimate %.2e, predicted "
+            "%.2e, plans %d\n",
+            c.name.c_str(), budget, i, err, *e.value, e.predicted.value_or(-1), e.attempts);
       }
       const double err = RelRms(*r.irradiance, ref_irradiance);
       EXPECT_LE(err, allowed) << c.name << ", irradiance, budget " << budget;
@@ -133,8 +132,8 @@ TEST(ErrorBudget, EveryOutputWithinItsBudget) {
       if (!r.irradiance_error->plans_exhausted) {
         EXPECT_LE(*r.irradiance_error->value, budget) << c.name << ", irradiance";
       }
-      std::printf("%-22s budget %.0e irradiance: all texels %.2e, estimate %.2e\n",
-                  c.name.c_str(), budget, err, *r.irradiance_error->value);
+      std::printf("%-22s budget %.0e irradiance: all texels %.2e, estimate %.2e\n", c.name.c_str(),
+                  budget, err, *r.irradiance_error->value);
     }
   }
 }
@@ -158,8 +157,8 @@ TEST(ErrorBudget, WorkFallsAsTheBudgetGrows) {
       const opencl::GatherPlan plan =
           opencl::BuildGgxPlan(pyramid, tiles, alpha, p.options, TestExecutor());
       EXPECT_LE(plan.terms, previous) << "roughness " << roughness << ", budget " << budget;
-      std::printf("roughness %.3f budget %.0e: m0 %d opening %.2f, %zu terms\n", roughness,
-                  budget, p.finest_level, p.options.opening, plan.terms);
+      std::printf("roughness %.3f budget %.0e: m0 %d opening %.2f, %zu terms\n", roughness, budget,
+                  p.finest_level, p.options.opening, plan.terms);
       previous = plan.terms;
     }
   }

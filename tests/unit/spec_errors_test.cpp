@@ -52,6 +52,13 @@ const std::vector<BadSpec>& BadSpecs() {
       BadSpec{R"({"specular": {"lobe": "ggx", "levels": [{"roughness": 0.5, "size": 0}]}})",
               {"specular.levels[0].size"}},
       BadSpec{R"({"irradiance": {"size": 0}})", {"irradiance.size"}},
+      // error budgets: [1e-4, 0.1]
+      BadSpec{R"({"irradiance": {"tolerance": 5e-5}})", {"irradiance.tolerance"}},
+      BadSpec{R"({"irradiance": {"tolerance": 0.2}})", {"irradiance.tolerance"}},
+      BadSpec{R"({"specular": {"lobe": "ggx", "levels": [{"roughness": 0.5}], "tolerance": 0}})",
+              {"specular.tolerance"}},
+      BadSpec{R"({"specular": {"lobe": "ggx", "levels": [{"roughness": 0.5}], "tolerance": 1}})",
+              {"specular.tolerance"}},
       BadSpec{R"({"irradiance": {"size": 5000}})", {"irradiance.size"}},
       BadSpec{R"({"sh": {"order": 0}})", {"sh.order"}},
       BadSpec{R"({"sh": {"order": 9}})", {"sh.order"}},

@@ -48,6 +48,11 @@ void* AllocateHost(std::size_t bytes) {
   return aligned;
 }
 
+std::size_t PooledHostBytes() {
+  const std::lock_guard lock(pool_mutex);
+  return pool_bytes;
+}
+
 void FreeHost(void* p, std::size_t bytes) noexcept {
   if (!p) return;
   if (bytes < kHugeThreshold) {

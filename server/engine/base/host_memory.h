@@ -26,6 +26,8 @@ inline constexpr std::size_t kHostPoolBytes = std::size_t{128} << 20;
 
 void* AllocateHost(std::size_t bytes);  // throws std::bad_alloc
 void FreeHost(void* p, std::size_t bytes) noexcept;
+// Bytes of freed large blocks kept for reuse now (at most kHostPoolBytes).
+std::size_t PooledHostBytes();
 
 template <typename T>
 struct HostAllocator {

@@ -32,6 +32,9 @@ struct ErrorEstimate {
   bool plans_exhausted = false;
 };
 
+// Texels an approximate output's estimate is measured on.
+inline constexpr int kErrorSamples = 32;
+
 // Plans a budgeted output tries at most (ErrorEstimate::attempts): one retry, since an estimate
 // over the budget is measured again on kBudgetRecheckSamples first (a retry is then rare, and the
 // admission estimate, cost.h, charges the first plan).

@@ -155,8 +155,7 @@ GgxBudgetPlan GgxPlanForTolerance(double tolerance, double alpha, int source_siz
     horizon = f >= source_size ? 0.0 : model(f);
   }
   int m0 = 0;
-  while (m0 + 1 < static_cast<int>(sizes.size()) &&
-         near(m0 + 1) <= 0.75 * (tolerance - horizon)) {
+  while (m0 + 1 < static_cast<int>(sizes.size()) && near(m0 + 1) <= 0.75 * (tolerance - horizon)) {
     ++m0;
   }
   // BuildGgxPlan takes the largest k whose texel size is <= finest * 2 alpha: this m0 exactly.

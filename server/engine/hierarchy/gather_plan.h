@@ -144,8 +144,8 @@ struct IrradiancePlanOptions {
 // opening what is left.
 struct GgxBudgetPlan {
   GgxPlanOptions options;
-  int finest_level = 0;      // m0
-  double predicted = 0.0;    // the modelled error
+  int finest_level = 0;    // m0
+  double predicted = 0.0;  // the modelled error
 };
 GgxBudgetPlan GgxPlanForTolerance(double tolerance, double alpha, int source_size);
 

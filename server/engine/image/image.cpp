@@ -13,12 +13,12 @@
 #include <algorithm>
 #include <cmath>
 #include <cstring>
-#include <optional>
-#include <stdexcept>
-#include <utility>
 #include <fstream>
 #include <memory>
 #include <mutex>
+#include <optional>
+#include <stdexcept>
+#include <utility>
 
 #include "engine/base/errors.h"
 #include "engine/base/output_files.h"
@@ -228,8 +228,7 @@ namespace {
 // An OpenEXR input stream over bytes in memory.
 class MemoryStream final : public Imf::IStream {
  public:
-  explicit MemoryStream(std::span<const std::byte> bytes)
-      : Imf::IStream("memory"), bytes_(bytes) {}
+  explicit MemoryStream(std::span<const std::byte> bytes) : Imf::IStream("memory"), bytes_(bytes) {}
   bool read(char c[], int n) override {
     if (n < 0 || static_cast<std::size_t>(n) > bytes_.size() - at_)
       throw std::runtime_error("read past the end of the file");
@@ -276,9 +275,10 @@ std::optional<Image> DecodeExrRgb(std::span<const std::byte> bytes) {
     img.rgb.resize(static_cast<std::size_t>(img.width) * img.height * 3);
     // Slices address pixel (x, y) of the data window as base + x * 12 + y * row.
     const std::ptrdiff_t row = static_cast<std::ptrdiff_t>(img.width) * 3 * sizeof(float);
-    char* origin = reinterpret_cast<char*>(img.rgb.data()) -
-                   static_cast<std::ptrdiff_t>(dw.min.x) * 3 * static_cast<std::ptrdiff_t>(sizeof(float)) -
-                   static_cast<std::ptrdiff_t>(dw.min.y) * row;
+    char* origin =
+        reinterpret_cast<char*>(img.rgb.data()) -
+        static_cast<std::ptrdiff_t>(dw.min.x) * 3 * static_cast<std::ptrdiff_t>(sizeof(float)) -
+        static_cast<std::ptrdiff_t>(dw.min.y) * row;
     Imf::FrameBuffer fb;
     for (int c = 0; c < 3; ++c) {
       fb.insert(names[c], Imf::Slice(Imf::FLOAT, origin + c * sizeof(float), 3 * sizeof(float),

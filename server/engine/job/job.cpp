@@ -150,9 +150,9 @@ void ResolveTolerance(Profile p, double fallback, const char* output,
   } else if (!tolerance) {
     tolerance = fallback;
   } else if (!(*tolerance >= kMinTolerance && *tolerance <= kMaxTolerance)) {
-    throw EngineError(ErrorCode::kInvalidSpec,
-                      std::string(output) + ".tolerance: " + std::to_string(*tolerance) +
-                          " is outside [0.0001, 0.1]");
+    throw EngineError(ErrorCode::kInvalidSpec, std::string(output) +
+                                                   ".tolerance: " + std::to_string(*tolerance) +
+                                                   " is outside [0.0001, 0.1]");
   }
 }
 

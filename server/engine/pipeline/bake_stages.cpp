@@ -7,6 +7,7 @@
 #include "engine/filters/reference.h"
 #include "engine/opencl/filters.h"
 #include "engine/opencl/runtime.h"
+#include "engine/pipeline/budget.h"
 #include "engine/pipeline/canonical_key.h"
 #include "engine/pipeline/phong_bake.h"
 
@@ -19,19 +20,6 @@ using Clock = std::chrono::steady_clock;
 double MsSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
-
-CubeMap MirrorLevel(const CubeMap& source, int size, std::size_t index) {
-  if (size > source.size || source.size % size != 0) {
-    throw EngineError(ErrorCode::kInvalidSpec,
-                      "specular.levels[" + std::to_string(index) +
-                          "].size: a mirror level's size " + std::to_string(size) +
-                          " must divide the probe's face size " + std::to_string(source.size));
-  }
-  return ReduceTo(source, size);
-}
-
-// Texels per approximate output measured against brute_force (error_estimate).
-constexpr int kErrorSamples = 32;
 
 // Documented bounds of the fixed OpenCL profiles (README, "Profiles"; each is the limit a unit
 // test enforces on the probes and the hard cases). The hierarchical profiles take their bound from
@@ -136,9 +124,9 @@ BakeResult BakeStages(const Probe& probe, Job job, EngineContext& context, JobCo
     // Irradiance moments down to the retry's plan (a quarter of the budget: the face doubles),
     // so a retry needs no second device source.
     device.emplace(*context.opencl, probe.cube, executor,
-                   irradiance_plan ? std::min(2 * irradiance_budget.options.terminator_face,
-                                              probe.cube.size)
-                                   : 0);
+                   irradiance_plan
+                       ? std::min(2 * irradiance_budget.options.terminator_face, probe.cube.size)
+                       : 0);
   }
   result.timings_ms["prepare"] = MsSince(t0);
   double estimate_ms = 0.0;
@@ -151,34 +139,27 @@ BakeResult BakeStages(const Probe& probe, Job job, EngineContext& context, JobCo
     const int size = job.irradiance->size;
     switch (job.irradiance->profile) {
       case Profile::kHierarchical: {
-        // The plan for the budget, measured (again on more texels when over it); still over, one
-        // more plan for a quarter of the budget (its moments are in the device source).
+        // BakeForBudget (budget.h); the retry plan's moments are in the device source.
         const double budget = *job.irradiance->tolerance;
-        opencl::IrradianceBudgetPlan plan = irradiance_budget;
-        for (int attempt = 1;; ++attempt) {
-          result.irradiance = opencl::IrradianceGather(*device, size, plan.options, control);
-          const auto te = Clock::now();
-          const char* bound_source = "irradiance.tolerance: the spec's error budget (docs/opencl.md)";
-          ErrorEstimate e = MeasureAgainstBruteForce(*device, lobe, *result.irradiance,
-                                                     kErrorSamples, budget, bound_source);
-          if (e.value && *e.value > budget) {  // as BakeForBudget (phong_bake.cpp)
-            e = MeasureAgainstBruteForce(*device, lobe, *result.irradiance, kBudgetRecheckSamples,
-                                         budget, bound_source);
-          }
-          estimate_ms += MsSince(te);
-          e.predicted = plan.predicted;
-          e.attempts = attempt;
-          result.irradiance_error = std::move(e);
-          if (!result.irradiance_error->value || *result.irradiance_error->value <= budget) break;
-          const opencl::IrradianceBudgetPlan next =
-              opencl::IrradiancePlanForTolerance(budget / 4.0, probe.cube.size);
-          if (attempt == kBudgetAttempts ||
-              next.options.terminator_face == plan.options.terminator_face) {
-            result.irradiance_error->plans_exhausted = true;
-            break;
-          }
-          plan = next;
-        }
+        result.irradiance_error = BakeForBudget(
+            budget,
+            [&](double tolerance) {
+              return opencl::IrradiancePlanForTolerance(tolerance, probe.cube.size);
+            },
+            [](const opencl::IrradianceBudgetPlan& a, const opencl::IrradianceBudgetPlan& b) {
+              return a.options.terminator_face == b.options.terminator_face;
+            },
+            [&](const opencl::IrradianceBudgetPlan& plan) {
+              result.irradiance = opencl::IrradianceGather(*device, size, plan.options, control);
+            },
+            [&](int samples) {
+              const auto te = Clock::now();
+              ErrorEstimate e = MeasureAgainstBruteForce(
+                  *device, lobe, *result.irradiance, samples, budget,
+                  "irradiance.tolerance: the spec's error budget (docs/opencl.md)");
+              estimate_ms += MsSince(te);
+              return e;
+            });
         break;
       }
       case Profile::kBruteForce:
@@ -221,31 +202,21 @@ BakeResult BakeStages(const Probe& probe, Job job, EngineContext& context, JobCo
       ++stage;
       control.Check();
       control.Progress("specular", stage, stages, 0.0);
+      // One path for every level, profile and fix-up (phong_bake.h).
+      const LevelFilterContext lc{probe.cube,
+                                  reference ? &source : nullptr,
+                                  device ? &*device : nullptr,
+                                  executor,
+                                  control,
+                                  stage,
+                                  stages,
+                                  i};
+      LevelFilterResult fr = FilterSpecularLevel(*job.specular, level, lc);
       SpecularLevelResult lr;
       lr.kernel = level.kernel;
-      const ReferenceLobe lobe = LobeForLevel(level.kernel);
-      if (HandlesSpecularLevel(*job.specular)) {  // phong_bake.h
-        const LevelFilterContext lc{probe.cube,
-                                    reference ? &source : nullptr,
-                                    device ? &*device : nullptr,
-                                    executor,
-                                    control,
-                                    stage,
-                                    stages,
-                                    i};
-        LevelFilterResult fr = FilterSpecularLevel(*job.specular, level, lc);
-        lr.cube = std::move(fr.cube);
-        lr.error_estimate = std::move(fr.error_estimate);
-      } else if (level.kernel.type == LevelKernel::Type::kMirror) {
-        lr.cube = MirrorLevel(probe.cube, *level.size, i);
-      } else if (job.specular->profile == Profile::kBruteForce) {
-        lr.cube = opencl::BruteForceCube(*device, lobe, *level.size, control);
-        lr.error_estimate = StaticEstimate("relative_rms", kBruteForceBound, "reference",
-                                           "tests/unit/opencl_brute_force_test.cpp");
-      } else {
-        lr.cube = ReferenceFilterCube(source, lobe, *level.size, executor, control, "specular",
-                                      stage, stages);
-      }
+      lr.cube = std::move(fr.cube);
+      lr.error_estimate = std::move(fr.error_estimate);
+      estimate_ms += fr.estimate_ms;
       result.specular.push_back(std::move(lr));
     }
     result.specular_lod = BakedSpecularLod(*job.specular, result.specular);  // bake_result.h

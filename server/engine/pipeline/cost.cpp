@@ -91,9 +91,9 @@ class Estimate {
       if (job.irradiance->profile == Profile::kHierarchical) {
         Transient(field, kCosineGatherBaseBytes + out * kCosineGatherBytesPerTexel);
         Add(field, 0.0,
-            kIrradianceGatherBaseSeconds +
-                out * kIrradianceGatherSecondsPerTexel *
-                    BudgetWorkFactor(job.irradiance->tolerance.value_or(kDefaultIrradianceTolerance)));
+            kIrradianceGatherBaseSeconds + out * kIrradianceGatherSecondsPerTexel *
+                                               BudgetWorkFactor(job.irradiance->tolerance.value_or(
+                                                   kDefaultIrradianceTolerance)));
       } else {
         AddPairs(field, job.irradiance->profile, out, source);
       }

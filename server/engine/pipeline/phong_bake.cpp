@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <array>
+#include <chrono>
 #include <cmath>
 #include <glm/geometric.hpp>
 #include <limits>
@@ -14,13 +15,12 @@
 #include "engine/math/lod.h"
 #include "engine/opencl/filters.h"
 #include "engine/opencl/phong_gather.h"
+#include "engine/pipeline/budget.h"
 
 namespace probebake::engine {
 
 namespace {
 
-// Output texels per approximate level measured for error_estimate (as bake.cpp's OpenCL levels).
-constexpr int kErrorSamples = 32;
 // Documented bound of the brute-force path (bake_stages.cpp; the same test establishes it).
 constexpr double kBruteForceBound = 1e-4;
 // Where PointLightBound puts its lights on face 0, per axis, in the texels of the light's grid
@@ -96,48 +96,41 @@ opencl::DeviceSource& Device(const LevelFilterContext& ctx, Profile profile) {
   return *ctx.device;
 }
 
-// A budgeted level (job.h IsBudgeted): `gather` with the plan for the spec's budget (gather_plan.h
-// GgxPlanForTolerance at the lobe's `alpha`), measured; a measured error over the budget gathers
-// again with the plan for a quarter of it, at most kBudgetAttempts plans.
+// A budgeted level (job.h IsBudgeted): `gather` with the GGX plan for the spec's budget
+// (gather_plan.h GgxPlanForTolerance at the lobe's `alpha`), through BakeForBudget (budget.h).
 // `plan_matters` is false where the gather does not use the plan (a Phong lobe of p <
 // kPhongDirectBelow is summed directly), so a retry would bake the same bytes.
 template <typename Gather>
-void BakeForBudget(const LevelFilterContext& ctx, const ReferenceLobe& lobe,
-                   const std::vector<glm::dvec3>& dirs, const SpecularJob& spec, double alpha,
-                   bool plan_matters, LevelFilterResult& r, Gather gather) {
+void BakeLevelForBudget(const LevelFilterContext& ctx, const ReferenceLobe& lobe,
+                        const std::vector<glm::dvec3>& dirs, const SpecularJob& spec, double alpha,
+                        bool plan_matters, LevelFilterResult& r, Gather gather) {
   const double budget = spec.tolerance.value_or(kDefaultSpecularTolerance);
-  double tolerance = budget;
-  opencl::GgxBudgetPlan plan = opencl::GgxPlanForTolerance(tolerance, alpha, ctx.source.size);
-  for (int attempt = 1;; ++attempt) {
-    r.cube = gather(plan.options);
-    const char* source = "specular.tolerance: the spec's error budget (docs/opencl.md)";
-    ErrorEstimate e = Measure(ctx, lobe, r.cube, dirs, budget, source);
-    // Over the budget on 32 texels: measured again on kBudgetRecheckSamples (the same 32 first)
-    // before baking again, since a few texels beside a bright light can make 32 a poor sample.
-    if (e.value && *e.value > budget)
-      e = Measure(ctx, lobe, r.cube, dirs, budget, source, kBudgetRecheckSamples);
-    e.predicted = plan.predicted;
-    e.attempts = attempt;
-    r.error_estimate = std::move(e);
-    if (!r.error_estimate->value || *r.error_estimate->value <= budget) return;
-    tolerance /= 4.0;
-    const opencl::GgxBudgetPlan next = opencl::GgxPlanForTolerance(tolerance, alpha, ctx.source.size);
-    if (attempt == kBudgetAttempts || !plan_matters ||
-        (next.finest_level == plan.finest_level && next.options.opening == plan.options.opening &&
-         next.options.horizon_face == plan.options.horizon_face)) {
-      r.error_estimate->plans_exhausted = true;  // no finer plan to try
-      return;
-    }
-    plan = next;
-  }
+  double estimate_ms = 0.0;
+  r.error_estimate = BakeForBudget(
+      budget,
+      [&](double tolerance) {
+        return opencl::GgxPlanForTolerance(tolerance, alpha, ctx.source.size);
+      },
+      [&](const opencl::GgxBudgetPlan& a, const opencl::GgxBudgetPlan& b) {
+        return !plan_matters ||
+               (a.finest_level == b.finest_level && a.options.opening == b.options.opening &&
+                a.options.horizon_face == b.options.horizon_face);
+      },
+      [&](const opencl::GgxBudgetPlan& plan) { r.cube = gather(plan.options); },
+      [&](int samples) {
+        const auto te = std::chrono::steady_clock::now();
+        ErrorEstimate e =
+            Measure(ctx, lobe, r.cube, dirs, budget,
+                    "specular.tolerance: the spec's error budget (docs/opencl.md)", samples);
+        estimate_ms +=
+            std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - te)
+                .count();
+        return e;
+      });
+  r.estimate_ms += estimate_ms;
 }
 
 }  // namespace
-
-bool HandlesSpecularLevel(const SpecularJob& spec) {
-  return IsPhongFamily(spec.profile) || spec.profile == Profile::kHierarchical ||
-         spec.edge_fixup != EdgeFixup::kNone;
-}
 
 std::vector<glm::dvec3> SpecularFilterDirections(const SpecularJob& spec, int size) {
   if (spec.profile == Profile::kBentPhong) {
@@ -384,11 +377,12 @@ LevelFilterResult FilterSpecularLevel(const SpecularJob& spec, const SpecularLev
     }
     case Profile::kHierarchical: {
       opencl::DeviceSource& device = Device(ctx, spec.profile);
-      BakeForBudget(ctx, lobe, dirs, spec, k.alpha, true, r,
-                    [&](const opencl::GgxPlanOptions& plan) {
-        return dirs.empty() ? opencl::GgxGather(device, k.alpha, size, plan, ctx.control)
-                            : opencl::GgxGatherAt(device, k.alpha, size, dirs, plan, ctx.control);
-      });
+      BakeLevelForBudget(
+          ctx, lobe, dirs, spec, k.alpha, true, r, [&](const opencl::GgxPlanOptions& plan) {
+            return dirs.empty()
+                       ? opencl::GgxGather(device, k.alpha, size, plan, ctx.control)
+                       : opencl::GgxGatherAt(device, k.alpha, size, dirs, plan, ctx.control);
+          });
       break;
     }
     case Profile::kPhong:
@@ -397,13 +391,12 @@ LevelFilterResult FilterSpecularLevel(const SpecularJob& spec, const SpecularLev
       opencl::DeviceSource& device = Device(ctx, spec.profile);
       opencl::PhongGatherOptions options;
       options.cutoff_epsilon = spec.cutoff_epsilon.value_or(kDefaultPhongCutoffEpsilon);
-      BakeForBudget(ctx, lobe, dirs, spec, opencl::PhongPlanAlpha(k.exponent),
-                    k.exponent >= opencl::kPhongDirectBelow, r,
-                    [&](const opencl::GgxPlanOptions& plan) {
-                      options.plan = plan;
-                      return opencl::PhongGather(device, k.exponent, size, dirs, options,
-                                                 ctx.control);
-                    });
+      BakeLevelForBudget(
+          ctx, lobe, dirs, spec, opencl::PhongPlanAlpha(k.exponent),
+          k.exponent >= opencl::kPhongDirectBelow, r, [&](const opencl::GgxPlanOptions& plan) {
+            options.plan = plan;
+            return opencl::PhongGather(device, k.exponent, size, dirs, options, ctx.control);
+          });
       break;
     }
     case Profile::kBox:

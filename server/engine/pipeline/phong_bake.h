@@ -1,7 +1,6 @@
-// The specular levels of the Phong-family profiles (phong, bent_phong, box, gaussian; job.h), of
-// the hierarchical profile (GGX, its error budget) and every level with an edge fix-up, for any
-// lobe and profile (docs/phong.md). Bake() hands such a level here (one call); everything else
-// (reference and brute_force levels without a fix-up) it filters itself.
+// Every specular level of a bake, for any lobe, profile and edge fix-up (docs/phong.md): the
+// Phong-family profiles (phong, bent_phong, box, gaussian; job.h), hierarchical (GGX, its error
+// budget), brute_force, reference and mirror levels. Bake() hands each level here (one call).
 //
 // Per profile, for one level of exponent p and face size N (source cube of face size N0):
 //   phong       opencl::PhongGather (engine/opencl/phong_gather.h) at the fix-up's directions.
@@ -67,10 +66,6 @@ inline constexpr BentOptions kBentPhongOptions = kBentTriAce;
 // Box and gaussian: PointLightBound.
 inline constexpr double kPhongProfileBound = 2e-3;
 
-// True when FilterSpecularLevel must bake this level (a Phong-family or hierarchical profile, or
-// a fix-up).
-bool HandlesSpecularLevel(const SpecularJob& spec);
-
 struct LevelFilterContext {
   const CubeMap& source;         // the probe's cube
   const SourceTexels* texels;    // float64 texels (reference profile; nullptr otherwise)
@@ -85,6 +80,7 @@ struct LevelFilterContext {
 struct LevelFilterResult {
   CubeMap cube;
   std::optional<ErrorEstimate> error_estimate;
+  double estimate_ms = 0.0;  // of which measuring error_estimate (budgeted levels)
 };
 
 // Bakes one level of `spec` (resolved) as the file comment describes.
