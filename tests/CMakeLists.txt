@@ -9,6 +9,7 @@ target_link_libraries(probebake_unit_tests PRIVATE probebake_commands probebake_
   OpenImageIO::OpenImageIO GTest::gtest_main)
 target_compile_definitions(probebake_unit_tests PRIVATE
   PROBEBAKE_TEST_DATA="${CMAKE_CURRENT_SOURCE_DIR}/data"
+  PROBEBAKE_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
   PROBEBAKE_BUILD_DIR="${CMAKE_BINARY_DIR}")
 # The CLI tests run the real probebaked binary.
 add_dependencies(probebake_unit_tests probebaked)

@@ -50,16 +50,8 @@ bool ValidBatchProbeName(const std::string& n) {
 
 LoadedBatch LoadBatchFile(const std::string& path) {
   const std::string text = ReadText(path, "the batch file");
-  if (const auto key = FirstDuplicateKey(text)) {
-    throw BadInputError("batch: " + *key + ": the key is given twice");
-  }
   v1::BatchSpec batch;
-  google::protobuf::util::JsonParseOptions options;
-  options.ignore_unknown_fields = false;
-  const auto status = google::protobuf::util::JsonStringToMessage(text, &batch, options);
-  if (!status.ok()) {
-    throw BadInputError("batch: " + std::string(status.message().data(), status.message().size()));
-  }
+  ParseJsonStrictly(text, batch, "batch");
   const fs::path base = fs::path(path).parent_path();
   const auto resolve = [&base](const std::string& p) {
     return fs::path(p).is_absolute() || base.empty() ? p : (base / p).string();

@@ -1,14 +1,29 @@
 #include "contract/spec_json.h"
 
+#include <google/protobuf/descriptor.h>
 #include <google/protobuf/util/json_util.h>
 
+#include <algorithm>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <vector>
 
 namespace probebake::contract {
 
-std::optional<std::string> FirstDuplicateKey(const std::string& json) {
+namespace {
+
+using google::protobuf::Descriptor;
+using google::protobuf::FieldDescriptor;
+
+// One pass of nlohmann's strict parser (RFC 8259: no trailing commas, no comments) that also
+// tracks the path of every key, for the first key given twice and for where a syntax error is.
+struct PathParse {
+  nlohmann::json value;
+  std::optional<std::string> duplicate;
+  std::optional<std::string> syntax_error;  // "<path>: <what>" or "<what>"
+};
+
+PathParse ParseWithPaths(const std::string& json) {
   struct Frame {
     bool object = false;
     std::string path;
@@ -16,7 +31,7 @@ std::optional<std::string> FirstDuplicateKey(const std::string& json) {
   };
   std::vector<Frame> stack;
   std::string last_key;
-  std::optional<std::string> duplicate;
+  PathParse out;
   const auto child_path = [&]() -> std::string {
     if (stack.empty()) return "";
     const Frame& parent = stack.back();
@@ -37,8 +52,8 @@ std::optional<std::string> FirstDuplicateKey(const std::string& json) {
         break;
       case E::key:
         last_key = parsed.get<std::string>();
-        if (!stack.empty() && !stack.back().keys.insert(last_key).second && !duplicate) {
-          duplicate = stack.back().path.empty() ? last_key : stack.back().path + "." + last_key;
+        if (!stack.empty() && !stack.back().keys.insert(last_key).second && !out.duplicate) {
+          out.duplicate = stack.back().path.empty() ? last_key : stack.back().path + "." + last_key;
         }
         break;
       case E::value:
@@ -46,24 +61,170 @@ std::optional<std::string> FirstDuplicateKey(const std::string& json) {
     }
     return true;
   };
-  const nlohmann::json parsed = nlohmann::json::parse(json, callback, /*allow_exceptions=*/false);
-  (void)parsed;
-  return duplicate;
+  try {
+    out.value = nlohmann::json::parse(json, callback);
+  } catch (const nlohmann::json::parse_error& e) {
+    // Line and column of the byte nlohmann stopped at (1-based).
+    const std::size_t at = std::min<std::size_t>(e.byte > 0 ? e.byte - 1 : 0, json.size());
+    const std::size_t line = 1 + std::count(json.begin(), json.begin() + at, '\n');
+    const std::size_t line_start = json.rfind('\n', at == 0 ? 0 : at - 1);
+    const std::size_t column = at - (line_start == std::string::npos ? 0 : line_start + 1) + 1;
+    std::string what = e.what();
+    // nlohmann's text after its "[json.exception.parse_error.101] parse error at ...: ".
+    if (const auto p = what.find("syntax error"); p != std::string::npos) what = what.substr(p);
+    const std::string where = stack.empty() ? "" : stack.back().path;
+    out.syntax_error = (where.empty() ? "" : where + ": ") + "not valid JSON at line " +
+                       std::to_string(line) + ", column " + std::to_string(column) + " (" + what +
+                       "; trailing commas and comments are not JSON)";
+  }
+  return out;
+}
+
+// Edit distance with adjacent transpositions (optimal string alignment): "szie" -> "size" is 1.
+std::size_t EditDistance(const std::string& a, const std::string& b) {
+  std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
+  for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
+  for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
+  for (std::size_t i = 1; i <= a.size(); ++i) {
+    for (std::size_t j = 1; j <= b.size(); ++j) {
+      const std::size_t cost = a[i - 1] == b[j - 1] ? 0 : 1;
+      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + cost});
+      if (i > 1 && j > 1 && a[i - 1] == b[j - 2] && a[i - 2] == b[j - 1]) {
+        d[i][j] = std::min(d[i][j], d[i - 2][j - 2] + 1);
+      }
+    }
+  }
+  return d[a.size()][b.size()];
+}
+
+std::string UnknownFieldMessage(const std::string& path, const std::string& key,
+                                const Descriptor& message) {
+  std::string closest;
+  std::size_t best = std::string::npos;
+  std::string names;
+  for (int i = 0; i < message.field_count(); ++i) {
+    const std::string& name = message.field(i)->name();
+    names += (names.empty() ? "" : ", ") + name;
+    const std::size_t d = EditDistance(key, name);
+    if (d < best) {
+      best = d;
+      closest = name;
+    }
+  }
+  // Close: at most two edits, and fewer than a third of the name's letters.
+  if (best <= 2 && 3 * best < std::max(key.size(), closest.size())) {
+    return path + ": unknown field; did you mean \"" + closest + "\"?";
+  }
+  return path + ": unknown field (the fields here: " + names + ")";
+}
+
+// The field of `message` that protobuf's JSON parser reads `key` into: its proto name
+// ("face_size") or its JSON name ("faceSize").
+const FieldDescriptor* FieldNamed(const Descriptor& message, const std::string& key) {
+  if (const FieldDescriptor* f = message.FindFieldByName(key)) return f;
+  for (int i = 0; i < message.field_count(); ++i) {
+    if (message.field(i)->json_name() == key) return message.field(i);
+  }
+  return nullptr;
+}
+
+std::string KindOf(const nlohmann::json& v) {
+  if (v.is_string()) return "a string (" + v.dump() + ")";
+  if (v.is_number()) return "a number (" + v.dump() + ")";
+  if (v.is_boolean()) return std::string("a boolean (") + (v.get<bool>() ? "true" : "false") + ")";
+  if (v.is_array()) return "a list";
+  return "an object";
+}
+
+void CheckMessage(const nlohmann::json& value, const Descriptor& message, const std::string& path,
+                  const std::string& what);
+
+// One value of `field` (an element, for a repeated field) at `path`.
+void CheckValue(const nlohmann::json& v, const FieldDescriptor& field, const std::string& path,
+                const std::string& what) {
+  const auto fail = [&](const char* expected) {
+    throw BadInputError(what + ": " + path + ": " + expected + " is expected, not " + KindOf(v));
+  };
+  switch (field.cpp_type()) {
+    case FieldDescriptor::CPPTYPE_MESSAGE:
+      if (!v.is_object()) fail("an object");
+      CheckMessage(v, *field.message_type(), path, what);
+      break;
+    case FieldDescriptor::CPPTYPE_STRING:
+      if (!v.is_string()) fail("a string");
+      break;
+    case FieldDescriptor::CPPTYPE_BOOL:
+      if (!v.is_boolean()) fail("true or false");
+      break;
+    case FieldDescriptor::CPPTYPE_INT64:
+    case FieldDescriptor::CPPTYPE_UINT64:
+      // proto3's JSON mapping writes 64-bit integers as decimal strings (JavaScript numbers
+      // hold 53 bits), so both forms are read.
+      if (!v.is_number() && !v.is_string()) fail("an integer (a number or a decimal string)");
+      break;
+    case FieldDescriptor::CPPTYPE_ENUM:
+      if (!v.is_string() && !v.is_number()) fail("a name");
+      break;
+    default:  // 32-bit integers, float, double
+      if (!v.is_number()) fail("a number");
+      break;
+  }
+}
+
+// protobuf's JSON parser is lenient where a spec must not be: it reads "32" as the number 32.
+// This walk refuses every value whose JSON type is not the field's, and names unknown fields
+// with the closest known one. What it lets through, protobuf's parser then reads.
+void CheckMessage(const nlohmann::json& value, const Descriptor& message, const std::string& path,
+                  const std::string& what) {
+  for (const auto& [key, v] : value.items()) {
+    const std::string here = path.empty() ? key : path + "." + key;
+    const FieldDescriptor* field = FieldNamed(message, key);
+    if (!field) throw BadInputError(what + ": " + UnknownFieldMessage(here, key, message));
+    if (v.is_null()) continue;  // proto3 JSON: null is the field's default
+    if (field->is_map()) continue;
+    if (!field->is_repeated()) {
+      CheckValue(v, *field, here, what);
+      continue;
+    }
+    if (!v.is_array()) {
+      throw BadInputError(what + ": " + here + ": a list is expected, not " + KindOf(v));
+    }
+    for (std::size_t i = 0; i < v.size(); ++i) {
+      CheckValue(v[i], *field, here + "[" + std::to_string(i) + "]", what);
+    }
+  }
+}
+
+}  // namespace
+
+std::optional<std::string> FirstDuplicateKey(const std::string& json) {
+  return ParseWithPaths(json).duplicate;
+}
+
+void ParseJsonStrictly(const std::string& json, google::protobuf::Message& message,
+                       const std::string& what) {
+  const PathParse parsed = ParseWithPaths(json);
+  // protobuf's JSON parser keeps the last of repeated keys silently, so a reviewer reading the
+  // first would see another spec than the one baked.
+  if (parsed.duplicate)
+    throw BadInputError(what + ": " + *parsed.duplicate + ": the key is given twice");
+  if (parsed.syntax_error) throw BadInputError(what + ": " + *parsed.syntax_error);
+  if (!parsed.value.is_object()) {
+    throw BadInputError(what + ": a JSON object is expected, not " + KindOf(parsed.value));
+  }
+  CheckMessage(parsed.value, *message.GetDescriptor(), "", what);
+  google::protobuf::util::JsonParseOptions options;
+  options.ignore_unknown_fields = false;
+  const auto status = google::protobuf::util::JsonStringToMessage(json, &message, options);
+  if (!status.ok()) {
+    throw BadInputError(what + ": " +
+                        std::string(status.message().data(), status.message().size()));
+  }
 }
 
 v1::BakeSpec ParseSpecJson(const std::string& json) {
-  // protobuf's JSON parser keeps the last of repeated keys silently, so a reviewer reading the
-  // first would see another spec than the one baked.
-  if (const auto key = FirstDuplicateKey(json)) {
-    throw BadInputError("spec: " + *key + ": the key is given twice");
-  }
   v1::BakeSpec spec;
-  google::protobuf::util::JsonParseOptions options;
-  options.ignore_unknown_fields = false;
-  const auto status = google::protobuf::util::JsonStringToMessage(json, &spec, options);
-  if (!status.ok()) {
-    throw BadInputError("spec: " + std::string(status.message().data(), status.message().size()));
-  }
+  ParseJsonStrictly(json, spec, "spec");
   return spec;
 }
 

@@ -1,6 +1,11 @@
 // The job spec's JSON form (protobuf's JSON mapping of probebake.v1.BakeSpec), read and printed
-// the same way by both ends: unknown fields are errors.
+// the same way by both ends. Read strictly: RFC 8259 JSON (no trailing commas, no comments), each
+// key once per object, every value of its field's JSON type (a number for a number field, except
+// that 64-bit integers may also be decimal strings, as proto3's JSON mapping writes them), and
+// unknown fields are errors that name the closest known field.
 #pragma once
+
+#include <google/protobuf/message.h>
 
 #include <optional>
 #include <string>
@@ -10,9 +15,17 @@
 
 namespace probebake::contract {
 
-// Throws BadInputError("spec: <what the parser said>"), and for a key given twice in one object
-// BadInputError("spec: <path of the key>: the key is given twice").
+// Throws BadInputError("spec: <path>: <what is wrong>"): a key given twice in one object
+// ("spec: irradiance.size: the key is given twice"), text that is not JSON (with its line and
+// column), a value of the wrong JSON type ("spec: irradiance.size: a number is expected, not a
+// string (\"32\")"), an unknown field ("spec: irradiance.szie: unknown field; did you mean
+// \"size\"?").
 v1::BakeSpec ParseSpecJson(const std::string& json);
+
+// The same strict reading of any message's JSON form (the batch file's too); `what` starts every
+// message ("spec", "batch").
+void ParseJsonStrictly(const std::string& json, google::protobuf::Message& message,
+                       const std::string& what);
 
 // The path ("specular.levels[].size") of the first key given twice in one object of `json`, or
 // nullopt (also for text that does not parse: the spec parser reports that).

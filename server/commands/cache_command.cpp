@@ -3,6 +3,7 @@
 #include <cstdio>
 #include <memory>
 #include <nlohmann/json.hpp>
+#include <set>
 
 #include "cache/result_cache.h"
 #include "engine/base/errors.h"
@@ -16,6 +17,32 @@ std::int64_t EntryBytes(const cache::ActionEntry& e) {
   std::int64_t n = 0;
   for (const cache::OutputRef& o : e.outputs) n += o.digest.size_bytes;
   return n;
+}
+
+// After the blobs were trimmed to the cap: removes every entry that lost a blob, with its
+// remaining blobs that no kept entry names (an entry goes with its blobs, so the next `gc` finds
+// nothing damaged). Adds the blobs removed to `evicted`; returns the entries removed.
+int RemoveEntriesMissingBlobs(cache::ResultCache& c, int& evicted) {
+  std::vector<cache::ActionEntry> removed;
+  std::set<std::string> kept_blobs;
+  for (const std::string& key : c.actions().Keys()) {
+    auto e = c.actions().Get(key);
+    if (!e) continue;
+    std::vector<cache::BlobDigest> ds;
+    for (const cache::OutputRef& o : e->outputs) ds.push_back(o.digest);
+    if (c.disk_blobs().FindMissing(ds).empty()) {
+      for (const cache::BlobDigest& d : ds) kept_blobs.insert(d.ToString());
+      continue;
+    }
+    c.actions().Remove(key);
+    removed.push_back(std::move(*e));
+  }
+  for (const cache::ActionEntry& e : removed) {
+    for (const cache::OutputRef& o : e.outputs) {
+      if (!kept_blobs.contains(o.digest.ToString()) && c.disk_blobs().Remove(o.digest)) ++evicted;
+    }
+  }
+  return static_cast<int>(removed.size());
 }
 
 }  // namespace
@@ -81,12 +108,19 @@ int RunCacheCommand(const CacheCommandOptions& options) {
         }
       }
       int evicted = 0;
-      if (!verify && options.max_bytes >= 0) evicted = c.disk_blobs().TrimTo(options.max_bytes);
+      int evicted_entries = 0;
+      if (!verify && options.max_bytes >= 0) {
+        evicted = c.disk_blobs().TrimTo(options.max_bytes);
+        evicted_entries = RemoveEntriesMissingBlobs(c, evicted);
+      }
       std::printf(
           "%s: %d entries, %d removed (damaged or missing blobs)%s%s\n", options.action.c_str(),
           entries, bad_entries,
           verify ? (", " + std::to_string(bad_blobs) + " corrupt blobs deleted").c_str() : "",
-          verify ? "" : (", " + std::to_string(evicted) + " blobs evicted").c_str());
+          verify ? ""
+                 : (", " + std::to_string(evicted_entries) + " entries and " +
+                    std::to_string(evicted) + " blobs evicted")
+                       .c_str());
       return verify && (bad_blobs > 0 || bad_entries > 0) ? 1 : service::kExitOk;
     }
     std::fprintf(stderr, "probebaked cache: unknown action \"%s\" (stats, ls, verify, gc)\n",

@@ -5,7 +5,8 @@
 //   verify  re-hashes every blob and checks every entry; corrupt blobs and entries whose blobs
 //           are missing or corrupt are deleted. Exit 0 if everything was intact, 1 otherwise
 //   gc      drops entries whose blobs are gone, then evicts least recently used blobs down to
-//           --max-bytes
+//           --max-bytes, and with them the entries that named them (each with its other blobs
+//           that no kept entry names): no entry is left without its blobs
 #pragma once
 
 #include <cstdint>

@@ -8,8 +8,10 @@
 #include <sstream>
 
 #include "cache/cached_bake.h"
+#include "commands/plan_command.h"
 #include "commands/probe_files.h"
 #include "engine/base/errors.h"
+#include "engine/pipeline/plan_bake.h"
 #include "service/exit_codes.h"
 #include "service/spec_convert.h"
 
@@ -21,11 +23,13 @@ int RunValidateCommand(const ValidateCommandOptions& options) {
   try {
     engine::Job job = service::ToEngineJob(service::ParseSpecJson(ReadInputText(spec, "the spec")));
     nlohmann::json report = {{"valid", true}, {"spec", spec}};
+    std::string stages_at;  // without a probe, the face size a scene's stages were planned at
     if (!probe.empty()) {
       const std::vector<engine::ProbeFile> files = ReadProbeFiles(probe, job.input, options.limits);
       const engine::JobCost cost = cache::AdmitBake(job, files, options.limits,
                                                     options.cost_limits, !options.no_opencl, probe);
       report["cost"] = nlohmann::json::parse(engine::JobCostText(cost));
+      const engine::Job requested = job;
       const ValidationSummary s = ValidateJob(std::move(job), files, options.limits, probe);
       report["probe"] = {{"path", probe},
                          {"digest", s.probe_digest},
@@ -38,15 +42,21 @@ int RunValidateCommand(const ValidateCommandOptions& options) {
                            {"inf", s.sanitized.inf},
                            {"negative", s.sanitized.negative},
                            {"clamped", s.sanitized.clamped}}}};
-      report["stages"] = engine::StageCount(s.job);
+      report["stages"] = engine::BakeStageCount(requested, s.face_size, !options.no_opencl);
+    } else if (job.scene) {
+      // A scene's plan depends on the face size: the one `plan` assumes without a probe.
+      report["stages"] = engine::BakeStageCount(
+          job, job.input.face_size.value_or(kPlanAssumedFaceSize), !options.no_opencl);
+      stages_at =
+          " at face size " + std::to_string(job.input.face_size.value_or(kPlanAssumedFaceSize));
     } else {
       report["stages"] = engine::StageCount(job);
     }
     if (options.json) {
       std::printf("%s\n", report.dump().c_str());
     } else if (probe.empty()) {
-      std::printf("%s: valid (%d stages; no probe checked)\n", spec.c_str(),
-                  report["stages"].get<int>());
+      std::printf("%s: valid (%d stages%s; no probe checked)\n", spec.c_str(),
+                  report["stages"].get<int>(), stages_at.c_str());
     } else {
       const auto& p = report["probe"];
       std::printf("%s with %s: valid (%s %dx%d, face size %d, %d stages; estimated %.0f MiB, "

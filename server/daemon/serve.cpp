@@ -35,6 +35,7 @@
 #include "service/logger.h"
 #include "service/metrics.h"
 #include "service/scheduler.h"
+#include "service/spec_convert.h"
 
 extern char** environ;
 
@@ -182,10 +183,10 @@ service::ServiceInfo InfoFor(const ServeConfig& config, const std::string& versi
                     ? "cpu (float64 reference, " + std::to_string(threads) + " threads per bake)"
                     : identity.device;
   info.driver = identity.driver;
-  info.profiles = {std::string(engine::ProfileName(engine::Profile::kReference))};
-  if (opencl) {
-    info.profiles.emplace_back(engine::ProfileName(engine::Profile::kHierarchical));
-    info.profiles.emplace_back(engine::ProfileName(engine::Profile::kBruteForce));
+  // Every profile the spec accepts (the specular list holds the irradiance one) that this
+  // server can run.
+  for (const engine::Profile p : service::SpecularProfiles()) {
+    if (opencl || !engine::NeedsOpenCl(p)) info.profiles.emplace_back(engine::ProfileName(p));
   }
   info.max_blob_bytes = config.max_blob_bytes;
   info.uploads = service::UploadLimitOptions{config.max_upload_buffer_bytes,

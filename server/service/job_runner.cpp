@@ -1,7 +1,9 @@
 #include "service/job_runner.h"
 
 #include "engine/base/errors.h"
+#include "engine/image/probe.h"
 #include "engine/pipeline/bake.h"
+#include "engine/pipeline/plan_bake.h"
 #include "service/status.h"
 
 namespace probebake::service {
@@ -68,7 +70,13 @@ void BakeJobRunner::Run(Job& job, engine::EngineContext& context) {
     request.cost_limits = std::nullopt;  // admitted on submission (ProbeBakeService::PrepareJob)
     request.key = job.input().key;
     request.use_cache = !job.input().skip_cache;
-    job.PostStarted(static_cast<std::uint32_t>(engine::StageCount(request.job)));
+    // The count needs the face size the probe bakes at (a scene's plan depends on it): read
+    // from its header, as the admission's estimate does.
+    const int face_size =
+        engine::ReadProbeShape(request.probe, request.job.input, request.limits, request.probe_name)
+            .face_size;
+    job.PostStarted(static_cast<std::uint32_t>(
+        engine::BakeStageCount(request.job, face_size, context.opencl != nullptr)));
     SlotEngine slot(context);
     const cache::CachedBakeResult r = bake_.Run(std::move(request), slot, control);
     for (const auto& [stage, seconds] : r.seconds) metrics_.StageDuration(stage, seconds);

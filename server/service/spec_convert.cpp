@@ -1,11 +1,11 @@
 #include "service/spec_convert.h"
 
-#include "contract/spec_json.h"
-
 #include <google/protobuf/util/json_util.h>
 
 #include <algorithm>
+#include <span>
 
+#include "contract/spec_json.h"
 #include "engine/base/errors.h"
 #include "service/plan_convert.h"
 #include "service/spec_checks.h"
@@ -29,16 +29,24 @@ int CheckSize(const std::string& field, std::uint32_t v, int hi) {
   return static_cast<int>(v);
 }
 
-engine::Profile ParseProfile(const std::string& field, const std::string& v) {
-  return Choose<engine::Profile>(field, v,
-                                 {{"reference", engine::Profile::kReference},
-                                  {"hierarchical", engine::Profile::kHierarchical},
-                                  {"brute_force", engine::Profile::kBruteForce},
-                                  {"phong", engine::Profile::kPhong},
-                                  {"bent_phong", engine::Profile::kBentPhong},
-                                  {"box", engine::Profile::kBox},
-                                  {"gaussian", engine::Profile::kGaussian}},
-                                 engine::Profile::kDefault);
+constexpr engine::Profile kIrradianceProfiles[] = {
+    engine::Profile::kReference, engine::Profile::kHierarchical, engine::Profile::kBruteForce};
+constexpr engine::Profile kSpecularProfiles[] = {
+    engine::Profile::kReference, engine::Profile::kHierarchical, engine::Profile::kBruteForce,
+    engine::Profile::kPhong,     engine::Profile::kBentPhong,    engine::Profile::kBox,
+    engine::Profile::kGaussian};
+
+// The profile named `v` among `accepted` (kDefault for ""), else a failure listing them.
+engine::Profile ParseProfile(const std::string& field, const std::string& v,
+                             std::span<const engine::Profile> accepted) {
+  if (v.empty()) return engine::Profile::kDefault;
+  std::string names;
+  for (const engine::Profile p : accepted) {
+    if (v == engine::ProfileName(p)) return p;
+    names +=
+        std::string(names.empty() ? "" : ", ") + "\"" + std::string(engine::ProfileName(p)) + "\"";
+  }
+  Fail(field, "\"" + v + "\" is not one of " + names);
 }
 
 // The `outputs` section (README, "Containers"). What a container needs from the rest of the job
@@ -106,6 +114,9 @@ void CheckOutputsNeeds(const engine::Job& job) {
 
 }  // namespace
 
+std::span<const engine::Profile> IrradianceProfiles() { return kIrradianceProfiles; }
+std::span<const engine::Profile> SpecularProfiles() { return kSpecularProfiles; }
+
 v1::BakeSpec ParseSpecJson(const std::string& json) {
   try {
     return contract::ParseSpecJson(json);
@@ -147,7 +158,8 @@ engine::Job ToEngineJob(const v1::BakeSpec& spec) {
     if (spec.irradiance().has_size()) {
       irr.size = CheckSize("irradiance.size", spec.irradiance().size(), engine::kMaxIrradianceSize);
     }
-    irr.profile = ParseProfile("irradiance.profile", spec.irradiance().profile());
+    irr.profile =
+        ParseProfile("irradiance.profile", spec.irradiance().profile(), kIrradianceProfiles);
     if (spec.irradiance().has_tolerance()) {
       irr.tolerance = CheckRange("irradiance.tolerance", spec.irradiance().tolerance(),
                                  engine::kMinTolerance, engine::kMaxTolerance);
@@ -183,7 +195,7 @@ engine::Job ToEngineJob(const v1::BakeSpec& spec) {
         {{"ggx", engine::Lobe::kGgx}, {"phong", engine::Lobe::kPhong}, {"blinn", engine::Lobe::kBlinn}},
         engine::Lobe::kGgx);
     if (sp.has_size()) s.size = CheckSize("specular.size", sp.size(), engine::kMaxFaceSize);
-    s.profile = ParseProfile("specular.profile", sp.profile());
+    s.profile = ParseProfile("specular.profile", sp.profile(), kSpecularProfiles);
     s.edge_fixup = Choose<engine::EdgeFixup>("specular.edge_fixup", sp.edge_fixup(),
                                              {{"none", engine::EdgeFixup::kNone},
                                               {"blend", engine::EdgeFixup::kBlend},
@@ -278,7 +290,11 @@ engine::Job ToEngineJob(const v1::BakeSpec& spec) {
     if (pv.has_ao_roughness()) p.ao_roughness = pv.ao_roughness();
     if (pv.has_sphere_size()) p.sphere_size = static_cast<int>(std::min<std::uint32_t>(pv.sphere_size(), 1u << 20));
     if (pv.has_truth_face_size()) p.truth_face_size = static_cast<int>(std::min<std::uint32_t>(pv.truth_face_size(), 1u << 20));
-    if (!pv.correction().empty()) p.correction = pv.correction();
+    if (!pv.correction().empty()) {
+      p.correction = Choose<const char*>(
+          "preview.correction", pv.correction(),
+          {{"none", "none"}, {"frostbite", "frostbite"}, {"fitted", "fitted"}}, "fitted");
+    }
     p.exponent.assign(pv.exponent().begin(), pv.exponent().end());
     p.shininess.assign(pv.shininess().begin(), pv.shininess().end());
     job.preview = std::move(p);

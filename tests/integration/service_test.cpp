@@ -3,6 +3,7 @@
 // and reflection, metrics.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <atomic>
 #include <barrier>
 #include <filesystem>
@@ -45,6 +46,34 @@ std::vector<std::string> WorkFiles(const Daemon& d) {
   for (const auto& e : fs::recursive_directory_iterator(d.dir() / "work", ec))
     if (!e.is_directory()) out.push_back(e.path().string());
   return out;
+}
+
+// A scene bake's `started.stage_count` is the number of stages it runs (its plan's jobs and
+// LUTs), and every progress event counts the same.
+TEST_F(ServiceTest, SceneBakeStartsWithItsStageCount) {
+  TempDir sock;
+  Daemon d({"unix:" + (sock / "d.sock")});
+  auto stub = d.Stub(0);
+  const std::string probe = SmallProbe();
+  ASSERT_TRUE(Upload(*stub, probe).ok());
+  const StreamOutcome r = BakeStream(*stub, MakeRequest(probe, R"({"scene": {"materials": [
+      {"name": "Floor", "lobe": "ggx", "roughness": [0.4, 0.9]},
+      {"name": "Chrome", "lobe": "ggx", "roughness": [0.0]}],
+      "diffuse": "irradiance", "error_budget": 0.05, "profile": "reference"}})"));
+  ASSERT_TRUE(r.status.ok()) << r.status.error_message();
+  ASSERT_GE(r.events.size(), 3u);
+  ASSERT_TRUE(r.events[1].has_started());
+  const std::uint32_t count = r.events[1].started().stage_count();
+  EXPECT_GT(count, 1u);
+  std::uint32_t last_stage = 0;
+  for (const auto& e : r.events) {
+    if (!e.has_progress()) continue;
+    EXPECT_EQ(e.progress().stage_count(), count);
+    last_stage = std::max(last_stage, e.progress().stage_index());
+  }
+  EXPECT_EQ(last_stage, count);
+  ASSERT_TRUE(r.Last()->has_done());
+  EXPECT_EQ(d.Stop(), 0);
 }
 
 TEST_F(ServiceTest, HappyPathOverUnixSocketAndTcp) {

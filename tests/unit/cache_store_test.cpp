@@ -8,6 +8,7 @@
 #include <string>
 
 #include "cache/result_cache.h"
+#include "commands/cache_command.h"
 #include "engine/base/errors.h"
 
 namespace probebake {
@@ -167,6 +168,44 @@ TEST_F(CacheStoreTest, RecoveryRemovesIncompleteFilesAndRebuildsTheIndex) {
   EXPECT_FALSE(fs::exists(dir_ / "ac" / "aa" / ".tmp-entry-1-0"));
   EXPECT_EQ(c.disk_blobs().bytes_held(), kept.size_bytes);
   EXPECT_TRUE(c.Lookup(Key('a')));
+}
+
+// `probebaked cache gc --max-bytes N` evicts whole entries: an entry that lost a blob to the cap
+// goes with its other blobs (those no kept entry shares), so no entry is left naming a blob that
+// is gone, and a `verify` after it finds nothing damaged.
+TEST_F(CacheStoreTest, GcWithMaxBytesRemovesAnEntryWithItsBlobs) {
+  const std::string big(600, 'x');
+  {
+    cache::ResultCache c(dir_.string(), 0);
+    c.Store(Key('a'),
+            {File("a.exr", big + "a"), File("shared.exr", "shared"), File("manifest.json", "{a}")});
+    c.Store(Key('b'),
+            {File("b.exr", big + "b"), File("shared.exr", "shared"), File("manifest.json", "{b}")});
+    ASSERT_TRUE(c.Lookup(Key('b')));  // b is the most recently used
+  }
+  commands::CacheCommandOptions gc;
+  gc.action = "gc";
+  gc.cache_dir = dir_.string();
+  gc.max_bytes = 1000;  // room for one entry: 601 + 6 + 3 bytes
+  ASSERT_EQ(RunCacheCommand(gc), 0);
+  {
+    cache::ResultCache c(dir_.string(), 0);
+    EXPECT_EQ(c.actions().Keys(), std::vector<std::string>{Key('b')});
+    EXPECT_TRUE(c.Lookup(Key('b')));
+    // a's own blobs went with it; the blob it shared with b stays.
+    EXPECT_EQ(c.disk_blobs().List().size(), 3u);
+    EXPECT_LE(c.disk_blobs().bytes_held(), 1000);
+  }
+  commands::CacheCommandOptions verify;
+  verify.action = "verify";
+  verify.cache_dir = dir_.string();
+  EXPECT_EQ(RunCacheCommand(verify), 0) << "an entry was left without its blobs";
+  // A cap below every entry empties the cache of entries, and leaves none damaged either.
+  gc.max_bytes = 10;
+  ASSERT_EQ(RunCacheCommand(gc), 0);
+  EXPECT_EQ(RunCacheCommand(verify), 0);
+  cache::ResultCache c(dir_.string(), 0);
+  EXPECT_TRUE(c.actions().Keys().empty());
 }
 
 }  // namespace

@@ -6,23 +6,24 @@
 #include <gtest/gtest.h>
 
 #include <cmath>
-#include <filesystem>
-#include <numbers>
 #include <cstdlib>
+#include <filesystem>
 #include <fstream>
+#include <nlohmann/json.hpp>
+#include <numbers>
 #include <random>
+#include <set>
 
-#include "engine/pipeline/bake.h"
 #include "engine/base/errors.h"
 #include "engine/base/executor.h"
-#include "engine/image/image.h"
-#include "engine/math/lod.h"
-#include "engine/image/probe.h"
 #include "engine/filters/reference.h"
+#include "engine/image/image.h"
+#include "engine/image/probe.h"
+#include "engine/math/lod.h"
+#include "engine/pipeline/bake.h"
+#include "engine/pipeline/plan_bake.h"
 #include "service/spec_convert.h"
 #include "support/test_files.h"
-
-#include <nlohmann/json.hpp>
 
 namespace probebake {
 namespace {
@@ -428,6 +429,50 @@ TEST(PlanReport, DISABLED_SceneLevelsAgainstTheReference) {
                 level.at("file").get<std::string>().c_str(), k.at("roughness").get<double>(),
                 level.at("size").get<int>(), error, budget);
   }
+}
+
+// A scene bake's stage count, as the daemon's `started` event and `validate` report it
+// (BakeStageCount, before anything is baked), is the `stage_count` of every progress event, and
+// the stages run are 1..count, each once.
+TEST(PlanBake, StageCountIsTheStagesRun) {
+  class Recorder final : public engine::JobControl {
+   public:
+    void Progress(std::string_view, int stage, int stages, double) override {
+      if (stage != last_) stages_run.push_back(stage);
+      last_ = stage;
+      counts.insert(stages);
+    }
+    void Check() override {}
+    std::vector<int> stages_run;
+    std::set<int> counts;
+
+   private:
+    int last_ = 0;
+  };
+  constexpr int kFace = 16;
+  engine::Probe probe;
+  probe.cube = engine::CubeMap(kFace);
+  for (std::size_t i = 0; i < probe.cube.texels.size(); ++i)
+    probe.cube.texels[i] = 1.0f + 0.25f * static_cast<float>(i % 7);
+  probe.layout = engine::Layout::kCubeStack;
+  probe.width = kFace;
+  probe.height = 6 * kFace;
+  probe.digest = "sha256:stages";
+  const engine::Job job = service::ToEngineJob(service::ParseSpecJson(R"({"scene": {
+      "materials": [{"name": "Floor", "lobe": "ggx", "roughness": [0.4, 0.9]},
+                    {"name": "Chrome", "lobe": "ggx", "roughness": [0.0]}],
+      "diffuse": "irradiance", "error_budget": 0.05, "profile": "reference"}})"));
+  EXPECT_EQ(engine::StageCount(job), 0);  // a scene's stages follow from its plan
+  const int count = engine::BakeStageCount(job, kFace, /*opencl=*/false);
+  ASSERT_GT(count, 1);
+  engine::Executor executor(2);
+  engine::EngineContext context{executor, engine::EngineIdentity{}};
+  Recorder recorder;
+  (void)engine::Bake(probe, job, context, recorder);
+  EXPECT_EQ(recorder.counts, std::set<int>{count});
+  std::vector<int> expected(static_cast<std::size_t>(count));
+  for (int i = 0; i < count; ++i) expected[static_cast<std::size_t>(i)] = i + 1;
+  EXPECT_EQ(recorder.stages_run, expected);
 }
 
 }  // namespace

@@ -91,6 +91,33 @@ const std::vector<BadSpec>& BadSpecs() {
       BadSpec{R"({"specular": {"lobe": "ggx", "levels": [{"roughness": "high"}]}})",
               {"specular.levels[0].roughness"}},
       BadSpec{R"({"irradiance": {"size": 8})", {"spec"}},
+      // strict JSON: protobuf's parser alone reads "32" as 32 and ignores a trailing comma
+      BadSpec{R"({"irradiance": {"size": "32"}})",
+              {"spec: irradiance.size: a number is expected, not a string (\"32\")"}},
+      BadSpec{R"({"specular": {"lobe": "ggx", "levels": [{"roughness": "0.5"}]}})",
+              {"specular.levels[0].roughness: a number is expected"}},
+      BadSpec{R"({"sh": {}, "pixel": 16})", {"pixel: a string is expected, not a number"}},
+      BadSpec{R"({"specular": {"lobe": "ggx", "levels": {"roughness": 0.5}}})",
+              {"specular.levels: a list is expected, not an object"}},
+      BadSpec{R"({"specular": {"lobe": "ggx", "levels": [0.5]}})",
+              {"specular.levels[0]: an object is expected, not a number"}},
+      BadSpec{R"({"preview": {"ao_row": "yes"}, "specular": {"lobe": "ggx",
+              "levels": [{"roughness": 0.5}]}})",
+              {"preview.ao_row: true or false is expected"}},
+      BadSpec{R"({"irradiance": {"size": 8,}})", {"spec: irradiance: not valid JSON", "line 1"}},
+      BadSpec{"{\"sh\": {\"order\": 3},\n \"pixel\": \"half\",\n}", {"not valid JSON at line 3"}},
+      BadSpec{R"({"sh": {"order": 3} /* bands */})", {"not valid JSON"}},
+      BadSpec{R"([{"sh": {}}])", {"spec: a JSON object is expected"}},
+      // an unknown field names the closest known one of its message, when it is close
+      BadSpec{R"({"irradiance": {"szie": 8}})",
+              {"spec: irradiance.szie: unknown field; did you mean \"size\"?"}},
+      BadSpec{R"({"specular": {"lobe": "ggx", "levels": [{"roughnes": 0.5}]}})",
+              {"specular.levels[0].roughnes: unknown field; did you mean \"roughness\"?"}},
+      BadSpec{R"({"scene": {"materials": [{"name": "a", "lobe": "ggx", "roughness": [0.5]}],
+              "errror_budget": 0.1}})",
+              {"scene.errror_budget: unknown field; did you mean \"error_budget\"?"}},
+      BadSpec{R"({"irradiance": {"size": 8}, "colour": "red"})",
+              {"spec: colour: unknown field (the fields here: input, irradiance"}},
       // nothing asked for
       BadSpec{R"({})", {"spec"}}, BadSpec{R"({"input": {"layout": "auto"}})", {"spec"}},
       // a key given twice: protobuf's parser would keep the last one silently
@@ -108,6 +135,29 @@ TEST(SpecErrors, NameTheField) {
     for (const char* part : c.must_name)
       EXPECT_NE(msg.find(part), std::string::npos) << c.json << " -> " << msg;
   }
+}
+
+// What strict reading still accepts: 64-bit integers as numbers or decimal strings (proto3's JSON
+// form of them), the fields' JSON names, and null for a field's default.
+TEST(SpecErrors, StrictReadingKeepsProto3Forms) {
+  for (const char* budget : {"4194304", "\"4194304\""}) {
+    const engine::Job job = ToEngineJob(ParseSpecJson(
+        std::string(R"({"scene": {"materials": [{"name": "a", "lobe": "ggx", "roughness": [0.5]}],
+                    "memory_budget_bytes": )") +
+        budget + "}}"));
+    ASSERT_TRUE(job.scene);
+    EXPECT_EQ(job.scene->memory_budget_bytes, 4194304) << budget;
+  }
+  EXPECT_EQ(SpecError(R"({"scene": {"materials": [{"name": "a", "lobe": "ggx", "roughness": [0.5]}],
+                      "memory_budget_bytes": true}})")
+                .rfind("spec: scene.memory_budget_bytes: an integer (a number or a decimal string) "
+                       "is expected",
+                       0),
+            0u);
+  const engine::Job camel = ToEngineJob(ParseSpecJson(R"({"sh": {}, "input": {"faceSize": 64}})"));
+  EXPECT_EQ(camel.input.face_size, 64);
+  const engine::Job null = ToEngineJob(ParseSpecJson(R"({"sh": {"order": null}})"));
+  EXPECT_EQ(null.sh->order, engine::kDefaultShOrder);
 }
 
 // The duplicate-key check (both the spec and the batch file use it) names the key's path.

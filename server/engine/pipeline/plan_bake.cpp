@@ -38,7 +38,24 @@ class StageOffsetControl final : public JobControl {
   int total_;
 };
 
+// The stages of a scene bake: each expanded job's, then one per LUT.
+int SceneStageCount(const ScenePlan& plan, const std::vector<Job>& jobs) {
+  int total = static_cast<int>(plan.luts.size());
+  for (const Job& j : jobs) total += StageCount(j);
+  return total;
+}
+
 }  // namespace
+
+int BakeStageCount(const Job& job, int face_size, bool opencl) {
+  if (job.scene) {
+    const ScenePlan plan = PlanScene(*job.scene, face_size, job.pixel, opencl);
+    return SceneStageCount(plan, ExpandPlan(plan, job));
+  }
+  Job resolved = job;
+  Resolve(resolved, face_size, opencl);
+  return StageCount(resolved);
+}
 
 BakeResult BakeScene(const Probe& probe, Job job, EngineContext& context, JobControl& control) {
   // The key is the scene job's own (CanonicalKeyText encodes the scene), not a sub-bake's.
@@ -49,8 +66,7 @@ BakeResult BakeScene(const Probe& probe, Job job, EngineContext& context, JobCon
   extras->plan = PlanScene(*job.scene, probe.cube.size, job.pixel, context.opencl != nullptr);
   const double plan_ms = MsSince(t0);
   std::vector<Job> jobs = ExpandPlan(extras->plan, job);
-  int total = static_cast<int>(extras->plan.luts.size());
-  for (const Job& j : jobs) total += StageCount(j);
+  const int total = SceneStageCount(extras->plan, jobs);
 
   BakeResult merged;
   Job merged_job;

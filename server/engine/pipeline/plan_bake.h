@@ -26,6 +26,12 @@ struct SceneBakeExtras {
 // `job.scene` must be set. Throws EngineError.
 BakeResult BakeScene(const Probe& probe, Job job, EngineContext& context, JobControl& control);
 
+// The number of stages a bake of `job` reports (started.stage_count, the `stage_count` of its
+// progress, `validate`'s "stages") for a probe baked at face size `face_size`: StageCount of
+// the job as Resolve() completes it, and for a scene the stages of the jobs its plan expands to
+// plus one per LUT. Throws EngineError as Resolve() and PlanScene() do.
+int BakeStageCount(const Job& job, int face_size, bool opencl);
+
 // Writes the LUT files (EXR and C header) and fills the manifest's `scene` and `luts`, and the
 // per-level `family` / `profile` of `specular.levels`.
 void WriteSceneOutputs(const BakeResult& result, OutputFiles& out, nlohmann::json& manifest);
