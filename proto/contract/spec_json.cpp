@@ -80,7 +80,8 @@ PathParse ParseWithPaths(const std::string& json) {
   return out;
 }
 
-// Edit distance with adjacent transpositions (optimal string alignment): "szie" -> "size" is 1.
+// Edit distance with adjacent transpositions (optimal string alignment; docs/CONVENTIONS.md, "The
+// job spec"): "szie" -> "size" is 1.
 std::size_t EditDistance(const std::string& a, const std::string& b) {
   std::vector<std::vector<std::size_t>> d(a.size() + 1, std::vector<std::size_t>(b.size() + 1));
   for (std::size_t i = 0; i <= a.size(); ++i) d[i][0] = i;
@@ -105,7 +106,8 @@ std::string UnknownFieldMessage(const std::string& path, const std::string& key,
   for (int i = 0; i < message.field_count(); ++i) {
     const std::string& name = message.field(i)->name();
     names += (names.empty() ? "" : ", ") + name;
-    const std::size_t d = EditDistance(key, name);
+    // Names are short; a long key is no misspelling (and bounds the cost of the distance).
+    const std::size_t d = key.size() <= 64 ? EditDistance(key, name) : std::string::npos;
     if (d < best) {
       best = d;
       closest = name;

@@ -8,6 +8,7 @@
 #include <barrier>
 #include <filesystem>
 #include <mutex>
+#include <set>
 #include <thread>
 
 #include "harness.h"
@@ -535,10 +536,20 @@ TEST_F(ServiceTest, ServerInfoReportsLimitsAndProfiles) {
   EXPECT_EQ(info.limits().max_chunk_bytes(), 1 << 20);
   EXPECT_EQ(info.limits().max_concurrent_bakes(), 2u);
   EXPECT_EQ(info.limits().max_queued_jobs(), 5u);
-  EXPECT_NE(std::find(info.profiles().begin(), info.profiles().end(), "reference"),
-            info.profiles().end());
+  // Every profile the spec accepts that the daemon runs: all seven with an OpenCL device, the
+  // CPU ones without.
+  const std::set<std::string> all = {"reference", "hierarchical", "brute_force", "phong",
+                                     "bent_phong", "box", "gaussian"};
+  EXPECT_EQ(std::set<std::string>(info.profiles().begin(), info.profiles().end()), all);
   EXPECT_TRUE(info.accepting_jobs());
   EXPECT_EQ(d.Stop(), 0);
+  Daemon cpu({"127.0.0.1:0"}, {"--no-opencl"});
+  grpc::ClientContext cpu_ctx;
+  v1::ServerInfoResponse cpu_info;
+  ASSERT_TRUE(cpu.Stub()->ServerInfo(&cpu_ctx, v1::ServerInfoRequest(), &cpu_info).ok());
+  EXPECT_EQ(std::set<std::string>(cpu_info.profiles().begin(), cpu_info.profiles().end()),
+            (std::set<std::string>{"reference", "box", "gaussian"}));
+  EXPECT_EQ(cpu.Stop(), 0);
 }
 
 }  // namespace
