@@ -100,24 +100,16 @@ std::size_t EditDistance(const std::string& a, const std::string& b) {
 
 std::string UnknownFieldMessage(const std::string& path, const std::string& key,
                                 const Descriptor& message) {
-  std::string closest;
-  std::size_t best = std::string::npos;
-  std::string names;
+  std::vector<std::string> names;
+  std::string list;
   for (int i = 0; i < message.field_count(); ++i) {
-    const std::string& name = message.field(i)->name();
-    names += (names.empty() ? "" : ", ") + name;
-    // Names are short; a long key is no misspelling (and bounds the cost of the distance).
-    const std::size_t d = key.size() <= 64 ? EditDistance(key, name) : std::string::npos;
-    if (d < best) {
-      best = d;
-      closest = name;
-    }
+    names.push_back(message.field(i)->name());
+    list += (list.empty() ? "" : ", ") + names.back();
   }
-  // Close: at most two edits, and fewer than a third of the name's letters.
-  if (best <= 2 && 3 * best < std::max(key.size(), closest.size())) {
-    return path + ": unknown field; did you mean \"" + closest + "\"?";
+  if (const auto closest = ClosestName(key, names)) {
+    return path + ": unknown field; did you mean \"" + *closest + "\"?";
   }
-  return path + ": unknown field (the fields here: " + names + ")";
+  return path + ": unknown field (the fields here: " + list + ")";
 }
 
 // The field of `message` that protobuf's JSON parser reads `key` into: its proto name
@@ -198,6 +190,25 @@ void CheckMessage(const nlohmann::json& value, const Descriptor& message, const 
 }
 
 }  // namespace
+
+std::optional<std::string> ClosestName(const std::string& name,
+                                       const std::vector<std::string>& known) {
+  // Names are short; a long one is no misspelling (and that bounds the cost of the distance).
+  if (name.size() > 64) return std::nullopt;
+  std::optional<std::string> closest;
+  std::size_t best = std::string::npos;
+  for (const std::string& k : known) {
+    const std::size_t d = EditDistance(name, k);
+    if (d < best) {
+      best = d;
+      closest = k;
+    }
+  }
+  // Close: at most two edits, and at most a third of the letters.
+  if (!closest || best > 2 || 3 * best > std::max(name.size(), closest->size()))
+    return std::nullopt;
+  return closest;
+}
 
 std::optional<std::string> FirstDuplicateKey(const std::string& json) {
   return ParseWithPaths(json).duplicate;

@@ -9,6 +9,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "contract/errors.h"
 #include "probebake/v1/spec.pb.h"
@@ -30,6 +31,11 @@ void ParseJsonStrictly(const std::string& json, google::protobuf::Message& messa
 // The path ("specular.levels[].size") of the first key given twice in one object of `json`, or
 // nullopt (also for text that does not parse: the spec parser reports that).
 std::optional<std::string> FirstDuplicateKey(const std::string& json);
+
+// The name of `known` closest to `name` by edit distance (docs/CONVENTIONS.md, "The job spec"),
+// when it is at most two edits and at most a third of the letters away; else nullopt.
+std::optional<std::string> ClosestName(const std::string& name,
+                                       const std::vector<std::string>& known);
 
 // The spec in JSON with the proto field names (what manifests and reports record).
 std::string SpecToJson(const v1::BakeSpec& spec);

@@ -8,7 +8,9 @@
 #include <sstream>
 #include <string>
 #include <utility>
+#include <vector>
 
+#include "contract/spec_json.h"
 #include "engine/base/errors.h"
 
 namespace probebake::service::spec_checks {
@@ -23,17 +25,27 @@ inline std::string Fmt(double v) {
   return s.str();
 }
 
+// `"<value>" is not one of "a", "b"`, and `; did you mean "a"?` when one is close.
+[[noreturn]] inline void FailUnknownName(const std::string& field, const std::string& value,
+                                         const std::vector<std::string>& names) {
+  std::string list;
+  for (const std::string& n : names) list += (list.empty() ? "\"" : ", \"") + n + "\"";
+  const auto closest = contract::ClosestName(value, names);
+  Fail(field, "\"" + value + "\" is not one of " + list +
+                  (closest ? "; did you mean \"" + *closest + "\"?" : ""));
+}
+
 // The choice named `value` (`empty_value` for ""), else a failure listing the names.
 template <typename E>
 E Choose(const std::string& field, const std::string& value,
          std::initializer_list<std::pair<const char*, E>> choices, E empty_value) {
   if (value.empty()) return empty_value;
-  std::string names;
+  std::vector<std::string> names;
   for (const auto& [name, v] : choices) {
     if (value == name) return v;
-    names += std::string(names.empty() ? "" : ", ") + "\"" + name + "\"";
+    names.emplace_back(name);
   }
-  Fail(field, "\"" + value + "\" is not one of " + names);
+  FailUnknownName(field, value, names);
 }
 
 // `v` when finite and within [lo, hi] (or (lo, hi] with `lo_open`).

@@ -40,13 +40,12 @@ constexpr engine::Profile kSpecularProfiles[] = {
 engine::Profile ParseProfile(const std::string& field, const std::string& v,
                              std::span<const engine::Profile> accepted) {
   if (v.empty()) return engine::Profile::kDefault;
-  std::string names;
+  std::vector<std::string> names;
   for (const engine::Profile p : accepted) {
     if (v == engine::ProfileName(p)) return p;
-    names +=
-        std::string(names.empty() ? "" : ", ") + "\"" + std::string(engine::ProfileName(p)) + "\"";
+    names.emplace_back(engine::ProfileName(p));
   }
-  Fail(field, "\"" + v + "\" is not one of " + names);
+  spec_checks::FailUnknownName(field, v, names);
 }
 
 // The `outputs` section (README, "Containers"). What a container needs from the rest of the job

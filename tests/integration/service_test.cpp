@@ -538,8 +538,8 @@ TEST_F(ServiceTest, ServerInfoReportsLimitsAndProfiles) {
   EXPECT_EQ(info.limits().max_queued_jobs(), 5u);
   // Every profile the spec accepts that the daemon runs: all seven with an OpenCL device, the
   // CPU ones without.
-  const std::set<std::string> all = {"reference", "hierarchical", "brute_force", "phong",
-                                     "bent_phong", "box", "gaussian"};
+  const std::set<std::string> all = {"reference",  "hierarchical", "brute_force", "phong",
+                                     "bent_phong", "box",          "gaussian"};
   EXPECT_EQ(std::set<std::string>(info.profiles().begin(), info.profiles().end()), all);
   EXPECT_TRUE(info.accepting_jobs());
   EXPECT_EQ(d.Stop(), 0);

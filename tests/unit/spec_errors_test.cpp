@@ -73,6 +73,13 @@ const std::vector<BadSpec>& BadSpecs() {
       BadSpec{R"({"sh": {}, "input": {"layout": "sphere"}})", {"input.layout", "sphere"}},
       BadSpec{R"({"sh": {}, "input": {"sanitize": "fix"}})", {"input.sanitize"}},
       BadSpec{R"({"irradiance": {"profile": "fast"}})", {"irradiance.profile", "fast"}},
+      // an unknown name names the closest accepted one when it is close
+      BadSpec{R"({"irradiance": {"profile": "hierarchial"}})",
+              {"irradiance.profile: \"hierarchial\" is not one of \"reference\", "
+               "\"hierarchical\", \"brute_force\"; did you mean \"hierarchical\"?"}},
+      BadSpec{R"({"specular": {"lobe": "gxx", "levels": [{"roughness": 0.5}]}})",
+              {"specular.lobe: \"gxx\" is not one of \"ggx\", \"phong\", \"blinn\"; did you "
+               "mean \"ggx\"?"}},
       BadSpec{R"({"sh": {}, "pixel": "double"})", {"pixel", "double"}},
       // levels missing, empty, too many, or of the wrong kind for the lobe
       BadSpec{R"({"specular": {"lobe": "ggx"}})", {"specular.levels"}},
