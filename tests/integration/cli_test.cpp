@@ -313,6 +313,22 @@ TEST_F(CliTest, ValidateUsesTheServersValidatorLocally) {
   r = Cli({"validate", work_ / "junk.exr", "--spec", work_ / "small.json"});
   EXPECT_EQ(r.exit_code, 3);
   EXPECT_NE(r.err.find("junk.exr"), std::string::npos) << r.err;
+  // A scene's stages follow from its plan: validate reports the count its bake starts with.
+  WriteFile(work_ / "scene.json", R"({"scene": {"materials": [
+      {"name": "Floor", "lobe": "ggx", "roughness": [0.4, 0.9]}], "diffuse": "irradiance",
+      "error_budget": 0.05, "profile": "reference"}})");
+  r = Cli({"validate", work_ / "probe.exr", "--spec", work_ / "scene.json", "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  const int scene_stages = json::parse(r.out).at("stages").get<int>();
+  EXPECT_GT(scene_stages, 1);
+  Daemon d({"127.0.0.1:0"});
+  r = Cli({"bake", work_ / "probe.exr", "--spec", work_ / "scene.json", "--out", work_ / "scene",
+           "--server", d.addresses()[0], "--json"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  int started = -1;
+  for (const json& e : JsonLines(r.out))
+    if (e.contains("started")) started = e["started"].value("stage_count", 0);
+  EXPECT_EQ(started, scene_stages);
 }
 
 TEST_F(CliTest, ServeConfigFileAndFlags) {
