@@ -707,7 +707,8 @@ TEST(Preview, LobeSpecErrorsNameTheField) {
   EXPECT_EQ(message(job).rfind("preview.roughness: the bake's lobe is \"blinn\"", 0), 0u);
   job = LobeChainJob(Lobe::kPhong);
   job.preview->exponent = {-1};
-  EXPECT_EQ(message(job).rfind("preview.exponent: each value", 0), 0u) << message(job);
+  EXPECT_EQ(message(job).rfind("preview.exponent[0]: -1 is outside (0, 1e7]", 0), 0u)
+      << message(job);
   job = LobeChainJob(Lobe::kPhong);
   job.preview->exponent = {8, 4};
   job.preview->ao = {1.0};

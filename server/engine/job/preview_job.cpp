@@ -14,18 +14,27 @@ std::string List(const std::vector<double>& v) {
 void Fail(const std::string& field, const std::string& what) {
   throw EngineError(ErrorCode::kInvalidSpec, "preview." + field + ": " + what);
 }
+// "preview.<field>: <v> is outside <range>" unless lo < v <= hi (lo <= v with `lo_closed`), the
+// wording of every range error of the spec (service/spec_checks.h).
+void CheckIn(const std::string& field, double v, double lo, double hi, bool lo_closed,
+             const char* range) {
+  if (!((lo_closed ? v >= lo : v > lo) && v <= hi))
+    Fail(field, ExactNumber(v) + " is outside " + range);
+}
+void CheckEach(const std::string& field, const std::vector<double>& values, double lo, double hi,
+               bool lo_closed, const char* range) {
+  for (std::size_t i = 0; i < values.size(); ++i)
+    CheckIn(field + "[" + std::to_string(i) + "]", values[i], lo, hi, lo_closed, range);
+}
 }  // namespace
 
 void ValidatePreview(const PreviewJob& p) {
   if (p.roughness.empty()) Fail("roughness", "needs at least one value");
-  for (double r : p.roughness)
-    if (!(r > 0.0 && r <= 1.0)) Fail("roughness", "each value must be in (0, 1], got " + ExactNumber(r));
+  CheckEach("roughness", p.roughness, 0.0, 1.0, false, "(0, 1]");
   if (p.metalness.empty()) Fail("metalness", "needs at least one value");
-  for (double m : p.metalness)
-    if (!(m >= 0.0 && m <= 1.0)) Fail("metalness", "each value must be in [0, 1], got " + ExactNumber(m));
-  for (double c : p.base_color)
-    if (!(c >= 0.0 && c <= 1.0))
-      Fail("base_color", "each channel must be in [0, 1], got " + ExactNumber(c));
+  CheckEach("metalness", p.metalness, 0.0, 1.0, true, "[0, 1]");
+  CheckEach("base_color", {p.base_color[0], p.base_color[1], p.base_color[2]}, 0.0, 1.0, true,
+            "[0, 1]");
   // The columns: roughness, or the phong / blinn list when one is given (an empty one takes its
   // columns from the bake's levels, checked when they are known: RenderPreview).
   const std::vector<double>& columns = !p.exponent.empty()    ? p.exponent
@@ -37,13 +46,11 @@ void ValidatePreview(const PreviewJob& p) {
   if (!p.ao.empty() && p.ao.size() != columns.size())
     Fail("ao", std::string("needs one value per ") + column_field + " column (" +
                    std::to_string(columns.size()) + "), got " + std::to_string(p.ao.size()));
-  for (double a : p.ao)
-    if (!(a > 0.0 && a <= 1.0)) Fail("ao", "each value must be in (0, 1], got " + ExactNumber(a));
-  if (!(p.ao_roughness > 0.0 && p.ao_roughness <= 1.0))
-    Fail("ao_roughness", "must be in (0, 1], got " + ExactNumber(p.ao_roughness));
+  CheckEach("ao", p.ao, 0.0, 1.0, false, "(0, 1]");
+  CheckIn("ao_roughness", p.ao_roughness, 0.0, 1.0, false, "(0, 1]");
   if (p.sphere_size < 4 || p.sphere_size > kMaxPreviewSphereSize)
-    Fail("sphere_size", "must be in [4, " + std::to_string(kMaxPreviewSphereSize) + "], got " +
-                            std::to_string(p.sphere_size));
+    Fail("sphere_size", std::to_string(p.sphere_size) + " is outside [4, " +
+                            std::to_string(kMaxPreviewSphereSize) + "]");
   const std::size_t spheres = columns.size() * (p.metalness.size() + (p.ao_row ? 1 : 0));
   if (spheres > kMaxPreviewSpheres)
     Fail(column_field, "the grid has " + std::to_string(spheres) + " spheres, at most " +
@@ -52,17 +59,17 @@ void ValidatePreview(const PreviewJob& p) {
     Fail("correction", "must be \"none\", \"frostbite\" or \"fitted\", got \"" +
                            p.correction.substr(0, 40) + "\"");
   for (const auto& [field, list] : {std::pair{"exponent", &p.exponent}, {"shininess", &p.shininess}}) {
-    for (double x : *list)
-      if (!(x > 0.0 && x <= 1e7)) Fail(field, "each value must be in (0, 1e7], got " + ExactNumber(x));
+    CheckEach(field, *list, 0.0, 1e7, false, "(0, 1e7]");
     if (list->size() > static_cast<std::size_t>(kMaxPreviewSpheres))
       Fail(field, "at most " + std::to_string(kMaxPreviewSpheres) + " columns");
   }
   if (!p.exponent.empty() && !p.shininess.empty())
     Fail("exponent", "give preview.exponent (phong) or preview.shininess (blinn), not both");
-  if (p.truth_face_size < 16 || p.truth_face_size > 512 ||
-      (p.truth_face_size & (p.truth_face_size - 1)) != 0)
+  if (p.truth_face_size < 16 || p.truth_face_size > 512)
+    Fail("truth_face_size", std::to_string(p.truth_face_size) + " is outside [16, 512]");
+  if ((p.truth_face_size & (p.truth_face_size - 1)) != 0)
     Fail("truth_face_size",
-         "must be a power of two in [16, 512], got " + std::to_string(p.truth_face_size));
+         std::to_string(p.truth_face_size) + " is not a power of two (16, 32, ..., 512)");
 }
 
 std::string PreviewKeyText(const PreviewJob& p) {
