@@ -35,10 +35,10 @@ engine::SceneJob ToSceneJob(const v1::SceneSpec& scene) {
       out.lobe = engine::Lobe::kPhong;
     } else if (m.lobe() == "blinn") {
       out.lobe = engine::Lobe::kBlinn;
+    } else if (m.lobe().empty()) {
+      Fail(f + ".lobe", "missing (one of \"ggx\", \"phong\", \"blinn\")");
     } else {
-      Fail(f + ".lobe",
-           (m.lobe().empty() ? std::string("missing") : "\"" + m.lobe() + "\" is not") +
-               " one of \"ggx\", \"phong\", \"blinn\"");
+      spec_checks::FailUnknownName(f + ".lobe", m.lobe(), {"ggx", "phong", "blinn"});
     }
     // The parameter of the lobe, and the ones a material of this lobe must not give.
     struct Param {
@@ -94,8 +94,7 @@ engine::SceneJob ToSceneJob(const v1::SceneSpec& scene) {
   } else if (scene.diffuse() == "none") {
     job.diffuse = engine::SceneDiffuse::kNone;
   } else {
-    Fail("scene.diffuse",
-         "\"" + scene.diffuse() + "\" is not one of \"sh\", \"irradiance\", \"none\"");
+    spec_checks::FailUnknownName("scene.diffuse", scene.diffuse(), {"sh", "irradiance", "none"});
   }
   if (scene.has_sh_order()) {
     if (scene.sh_order() < 1 ||
@@ -128,9 +127,8 @@ engine::SceneJob ToSceneJob(const v1::SceneSpec& scene) {
   } else if (p == "brute_force") {
     job.profile = engine::Profile::kBruteForce;
   } else {
-    Fail("scene.profile", "\"" + p +
-                              "\" is not one of \"reference\", \"brute_force\" (empty: each "
-                              "output's default)");
+    // Empty: each output's default.
+    spec_checks::FailUnknownName("scene.profile", p, {"reference", "brute_force"});
   }
   return job;
 }

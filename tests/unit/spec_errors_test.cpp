@@ -36,6 +36,9 @@ struct BadSpec {
 const std::vector<BadSpec>& BadSpecs() {
   static const std::vector<BadSpec> cases = {
       // unknown fields, at the top and nested (protobuf's JSON parser names them)
+      BadSpec{R"({"scene": {"materials": [{"name": "a", "lobe": "bilnn", "shininess": [8]}]}})",
+              {"scene.materials[0].lobe: \"bilnn\" is not one of \"ggx\", \"phong\", "
+               "\"blinn\"; did you mean \"blinn\"?"}},
       BadSpec{R"({"irradiance": {"size": 8}, "colour": "red"})", {"colour"}},
       BadSpec{R"({"specular": {"lobe": "ggx", "levels": [{"roughness": 0.5}], "foo": 1}})",
               {"specular", "foo"}},
@@ -123,6 +126,9 @@ const std::vector<BadSpec>& BadSpecs() {
       BadSpec{R"({"scene": {"materials": [{"name": "a", "lobe": "ggx", "roughness": [0.5]}],
               "errror_budget": 0.1}})",
               {"scene.errror_budget: unknown field; did you mean \"error_budget\"?"}},
+      BadSpec{R"({"scene": {"materials": [{"name": "a", "lobe": "bilnn", "shininess": [8]}]}})",
+              {"scene.materials[0].lobe: \"bilnn\" is not one of \"ggx\", \"phong\", "
+               "\"blinn\"; did you mean \"blinn\"?"}},
       BadSpec{R"({"irradiance": {"size": 8}, "colour": "red"})",
               {"spec: colour: unknown field (the fields here: input, irradiance"}},
       // nothing asked for
