@@ -18,6 +18,10 @@ find_package(prometheus-cpp CONFIG REQUIRED)  # prometheus-cpp::core, prometheus
 # hiredis (libhiredis-dev) ships only a pkg-config file: PkgConfig::hiredis.
 find_package(PkgConfig REQUIRED)
 pkg_check_modules(hiredis REQUIRED IMPORTED_TARGET hiredis)
+# KTX2 zstd supercompression (libzstd-dev ships a pkg-config file only): PkgConfig::zstd.
+pkg_check_modules(zstd REQUIRED IMPORTED_TARGET libzstd)
+# ASTC HDR encoding of KTX2 files (libastcenc-dev, ARM's codec 4.2): astcenc::astcenc.
+find_package(astcenc CONFIG REQUIRED)
 
 # Debian's OpenImageIOTargets.cmake names /usr/include/opencv4, which does not exist.
 foreach(target OpenImageIO::OpenImageIO OpenImageIO::OpenImageIO_Util)

@@ -57,9 +57,9 @@ probebake_engine_layer(preview DEPS base math job cubemap image filters lut open
   PRIVATE_LIBS OpenImageIO::OpenImageIO)
 # what a bake produces in memory and what it runs on
 probebake_engine_layer(result DEPS base math job cubemap image filters lut preview opencl)
-# KTX2, DDS, EXR env-map and glTF containers
+# KTX2, DDS, EXR env-map and glTF containers; the BC6H codec, ASTC HDR (libastcenc) and zstd
 probebake_engine_layer(containers DEPS base math job cubemap image result
-  PRIVATE_LIBS OpenImageIO::OpenImageIO)
+  PRIVATE_LIBS OpenImageIO::OpenImageIO PkgConfig::zstd astcenc::astcenc)
 # the bake: stages, Phong-family levels, scene bakes, the cache key text and the manifest
 probebake_engine_layer(pipeline
   DEPS base math job cubemap image filters hierarchy opencl lut planner preview result containers)

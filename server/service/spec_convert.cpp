@@ -61,14 +61,22 @@ engine::OutputsJob ParseOutputs(const v1::OutputsSpec& spec) {
     out.containers.push_back(c);
   }
   std::sort(out.containers.begin(), out.containers.end());
-  out.ktx2_format = Choose<engine::Ktx2Format>(
-      "outputs.ktx2_format", spec.ktx2_format(),
-      {{"rgba16f", engine::Ktx2Format::kRgba16f}, {"rgba32f", engine::Ktx2Format::kRgba32f}},
-      engine::Ktx2Format::kRgba16f);
-  out.dds_format = Choose<engine::Ktx2Format>(
-      "outputs.dds_format", spec.dds_format(),
-      {{"rgba16f", engine::Ktx2Format::kRgba16f}, {"rgba32f", engine::Ktx2Format::kRgba32f}},
-      engine::Ktx2Format::kRgba16f);
+  out.ktx2_format = Choose<engine::Ktx2Format>("outputs.ktx2_format", spec.ktx2_format(),
+                                               {{"rgba16f", engine::Ktx2Format::kRgba16f},
+                                                {"rgba32f", engine::Ktx2Format::kRgba32f},
+                                                {"bc6h", engine::Ktx2Format::kBc6h},
+                                                {"astc_4x4_hdr", engine::Ktx2Format::kAstc4x4Hdr}},
+                                               engine::Ktx2Format::kRgba16f);
+  out.dds_format = Choose<engine::Ktx2Format>("outputs.dds_format", spec.dds_format(),
+                                              {{"rgba16f", engine::Ktx2Format::kRgba16f},
+                                               {"rgba32f", engine::Ktx2Format::kRgba32f},
+                                               {"bc6h", engine::Ktx2Format::kBc6h}},
+                                              engine::Ktx2Format::kRgba16f);
+  out.ktx2_supercompression = Choose<engine::Ktx2Supercompression>(
+      "outputs.ktx2_supercompression", spec.ktx2_supercompression(),
+      {{"none", engine::Ktx2Supercompression::kNone},
+       {"zstd", engine::Ktx2Supercompression::kZstd}},
+      engine::Ktx2Supercompression::kNone);
   out.mip_chain = Choose<engine::MipChain>(
       "outputs.mip_chain", spec.mip_chain(),
       {{"resample", engine::MipChain::kResample}, {"per_level", engine::MipChain::kPerLevel}},

@@ -519,7 +519,7 @@ TEST(ContainersSpec, BadOutputsNameTheField) {
   ExpectSpecError("{" + sh + R"(, "outputs": {"containers": ["ktx"]}})", "outputs.containers[0]");
   ExpectSpecError("{" + sh + R"(, "outputs": {"containers": [""]}})", "outputs.containers[0]");
   ExpectSpecError("{" + sh + R"(, "outputs": {"ktx2_format": "rgb9e5"}})", "outputs.ktx2_format");
-  ExpectSpecError("{" + sh + R"(, "outputs": {"dds_format": "bc6h"}})", "outputs.dds_format");
+  ExpectSpecError("{" + sh + R"(, "outputs": {"dds_format": "bc7"}})", "outputs.dds_format");
   ExpectSpecError("{" + sh + R"(, "outputs": {"mip_chain": "full"}})", "outputs.mip_chain");
   ExpectSpecError("{" + sh + R"(, "outputs": {"containers": ["gltf"]}})", "outputs.containers");
   ExpectSpecError("{" + sh + R"(, "outputs": {"containers": ["ktx2"]}})", "outputs.containers");

@@ -3,6 +3,7 @@
 #include <Imath/half.h>
 
 #include <algorithm>
+#include <chrono>
 #include <cstdio>
 #include <fstream>
 #include <string>
@@ -32,8 +33,11 @@ std::string OutputsKeyText(const std::optional<OutputsJob>& outputs) {
   for (Container c : outputs->containers)
     list += (list.empty() ? "" : ",") + std::string(ContainerName(c));
   t += "outputs.containers=" + list + "\n";
-  if (outputs->Has(Container::kKtx2))
+  if (outputs->Has(Container::kKtx2)) {
     t += "outputs.ktx2_format=" + std::string(Ktx2FormatName(outputs->ktx2_format)) + "\n";
+    t += "outputs.ktx2_supercompression=" +
+         std::string(Ktx2SupercompressionName(outputs->ktx2_supercompression)) + "\n";
+  }
   if (outputs->Has(Container::kDds))
     t += "outputs.dds_format=" + std::string(Ktx2FormatName(outputs->dds_format)) + "\n";
   t += "outputs.mip_chain=" + std::string(MipChainName(outputs->mip_chain)) + "\n";
@@ -122,9 +126,26 @@ nlohmann::json MipsJson(std::span<const ChainMip> info) {
 
 bool IsPowerOfTwo(int v) { return v > 0 && (v & (v - 1)) == 0; }
 
+// A cube file's manifest entry: the half clamp count (when `half`) and, for the KTX2 and DDS
+// writers, the file's byte size and the encoding error of what it holds, for the file and per
+// mip.
+void AddFileStats(nlohmann::json& e, std::int64_t clamped, bool half) {
+  if (half) e["half_clamped"] = clamped;
+}
+void AddFileStats(nlohmann::json& e, const CubeFileStats& s, bool half) {
+  if (half) e["half_clamped"] = s.half_clamped;
+  e["bytes"] = s.bytes;
+  e["encoding_error"] = EncodingErrorJson(s.error);
+  if (e.contains("mips")) {
+    for (std::size_t i = 0; i < s.mip_errors.size() && i < e["mips"].size(); ++i)
+      e["mips"][i]["encoding_error"] = EncodingErrorJson(s.mip_errors[i]);
+  }
+}
+
 // One container's cube files: the specular chain (or one file per level) and the irradiance map,
 // named `stem` + ext, `stem`_<level> + ext and `irradiance_stem` + ext. `write` writes one cube
-// file and returns its half clamp count; `half` says whether that count belongs in the manifest.
+// file and returns its half clamp count (or its CubeFileStats); `half` says whether that count
+// belongs in the manifest.
 template <typename WriteFn>
 nlohmann::json WriteCubeFiles(const BakeResult& result, OutputFiles& out, const std::string& stem,
                               const std::string& irradiance_stem, const std::string& ext,
@@ -136,9 +157,9 @@ nlohmann::json WriteCubeFiles(const BakeResult& result, OutputFiles& out, const 
     nlohmann::json list = nlohmann::json::array();
     const auto add = [&](const std::string& file, std::span<const CubeMap> mips,
                          std::span<const ChainMip> mi) {
-      const std::int64_t clamped = write(out, file, mips);
+      const auto stats = write(out, file, mips);
       nlohmann::json e = {{"file", file}, {"size", mips[0].size}, {"mips", MipsJson(mi)}};
-      if (half) e["half_clamped"] = clamped;
+      AddFileStats(e, stats, half);
       list.push_back(e);
       files.push_back(file);
     };
@@ -156,9 +177,9 @@ nlohmann::json WriteCubeFiles(const BakeResult& result, OutputFiles& out, const 
   }
   if (result.irradiance) {
     const std::string file = irradiance_stem + ext;
-    const std::int64_t clamped = write(out, file, std::span<const CubeMap>(&*result.irradiance, 1));
+    const auto stats = write(out, file, std::span<const CubeMap>(&*result.irradiance, 1));
     j["irradiance"] = {{"file", file}, {"size", result.irradiance->size}};
-    if (half) j["irradiance"]["half_clamped"] = clamped;
+    AddFileStats(j["irradiance"], stats, half);
     files.push_back(file);
   }
   return j;
@@ -194,30 +215,38 @@ nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out) {
                           std::to_string(levels[0]->size) + "; EXT_lights_image_based)");
   }
 
+  using Clock = std::chrono::steady_clock;
+  const auto ms_since = [](Clock::time_point t0) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
+  };
   if (o.Has(Container::kKtx2)) {
+    const Clock::time_point t0 = Clock::now();
     const Ktx2Format fmt = o.ktx2_format;
+    const Ktx2Supercompression sc = o.ktx2_supercompression;
     nlohmann::json j = WriteCubeFiles(
-        result, out, "specular", "irradiance", ".ktx2", per_level, fmt == Ktx2Format::kRgba16f,
+        result, out, "specular", "irradiance", ".ktx2", per_level, fmt != Ktx2Format::kRgba32f,
         chain, info, files,
-        [fmt](OutputFiles& sink, const std::string& name, std::span<const CubeMap> mips) {
-          return WriteKtx2Cube(sink, name, mips, fmt);
+        [fmt, sc](OutputFiles& sink, const std::string& name, std::span<const CubeMap> mips) {
+          return WriteKtx2Cube(sink, name, mips, fmt, sc);
         });
     j["format"] = Ktx2FormatName(fmt);
-    j["vk_format"] = fmt == Ktx2Format::kRgba16f ? "VK_FORMAT_R16G16B16A16_SFLOAT"
-                                                 : "VK_FORMAT_R32G32B32A32_SFLOAT";
+    j["vk_format"] = VkFormatName(fmt);
+    j["supercompression"] = Ktx2SupercompressionName(sc);
+    j["write_ms"] = ms_since(t0);
     c["ktx2"] = j;
   }
   if (o.Has(Container::kDds)) {
+    const Clock::time_point t0 = Clock::now();
     const Ktx2Format fmt = o.dds_format;
     nlohmann::json j = WriteCubeFiles(
-        result, out, "specular", "irradiance", ".dds", per_level, fmt == Ktx2Format::kRgba16f,
+        result, out, "specular", "irradiance", ".dds", per_level, fmt != Ktx2Format::kRgba32f,
         chain, info, files,
         [fmt](OutputFiles& sink, const std::string& name, std::span<const CubeMap> mips) {
           return WriteDdsCube(sink, name, mips, fmt);
         });
     j["format"] = Ktx2FormatName(fmt);
-    j["dxgi_format"] = fmt == Ktx2Format::kRgba16f ? "DXGI_FORMAT_R16G16B16A16_FLOAT"
-                                                   : "DXGI_FORMAT_R32G32B32A32_FLOAT";
+    j["dxgi_format"] = DxgiFormatName(fmt);
+    j["write_ms"] = ms_since(t0);
     c["dds"] = j;
   }
   if (o.Has(Container::kExrMip)) {

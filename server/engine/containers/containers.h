@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/containers/encoding_error.h"
 #include "engine/cubemap/cubemap.h"
 #include "engine/job/outputs_job.h"
 #include "engine/math/sh.h"
@@ -60,15 +61,39 @@ std::uint16_t ToHalfClamped(float v, std::int64_t& clamped);
 // (mip i of face max(1, S0 >> i)), naming `path` and the `container` ("KTX2", "DDS").
 void CheckMipChain(const std::string& path, std::span<const CubeMap> mips, const char* container);
 
-// KTX 2.0 cube (faceCount 6, levelCount = mips.size(), mips[0] the largest), supercompression
-// none, RGBA (alpha 1). Returns the number of values clamped to 65504 (rgba16f).
-std::int64_t WriteKtx2Cube(OutputFiles& out, const std::string& name, std::span<const CubeMap> mips,
-                           Ktx2Format format);
+// One mip in a texel format: its six faces' bytes (+X ... -Z; each face row-major from its top
+// row, or its 4x4 blocks in row-major block order) and the cube a reader decodes from them.
+struct EncodedMip {
+  std::vector<std::string> faces;
+  CubeMap decoded;
+  std::int64_t half_clamped = 0;  // values clamped to 65504 (every format but rgba32f)
+};
+EncodedMip EncodeMip(const CubeMap& cube, Ktx2Format format);
 
-// DDS cube (DX10 header, DXGI_FORMAT_R16G16B16A16_FLOAT or R32G32B32A32_FLOAT, all six faces,
-// mips[0] the largest). Returns the number of values clamped to 65504 (rgba16f).
-std::int64_t WriteDdsCube(OutputFiles& out, const std::string& name, std::span<const CubeMap> mips,
-                          Ktx2Format format = Ktx2Format::kRgba16f);
+// What a cube file writer reports: the half clamp count, the encoding error of the decoded
+// texels against the float mips (per mip and for the file) and the file's size.
+struct CubeFileStats {
+  std::int64_t half_clamped = 0;
+  std::vector<EncodingError> mip_errors;
+  EncodingError error;
+  std::uint64_t bytes = 0;
+};
+
+// KTX 2.0 cube (faceCount 6, levelCount = mips.size(), mips[0] the largest) in `format` (RGBA,
+// alpha 1, for the uncompressed formats), each level zstd-compressed on its own with
+// `supercompression` kZstd (docs/containers.md).
+CubeFileStats WriteKtx2Cube(OutputFiles& out, const std::string& name,
+                            std::span<const CubeMap> mips, Ktx2Format format,
+                            Ktx2Supercompression supercompression = Ktx2Supercompression::kNone);
+
+// DDS cube (DX10 header, DXGI_FORMAT_R16G16B16A16_FLOAT, R32G32B32A32_FLOAT or BC6H_UF16, all
+// six faces, mips[0] the largest).
+CubeFileStats WriteDdsCube(OutputFiles& out, const std::string& name, std::span<const CubeMap> mips,
+                           Ktx2Format format = Ktx2Format::kRgba16f);
+
+// The Vulkan and DXGI names of a format ("" for a format DDS does not hold).
+const char* VkFormatName(Ktx2Format format);
+const char* DxgiFormatName(Ktx2Format format);
 
 // OpenEXR cube environment map (envmap = cube), tiled. With `full_chain`, mipmapped
 // (MIPMAP_LEVELS, ROUND_DOWN): mips.size() baked levels, then the rest of the chain OpenEXR needs

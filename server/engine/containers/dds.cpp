@@ -1,10 +1,15 @@
-// DDS writer (Microsoft "DDS" programming guide: DDS_HEADER, DDS_PIXELFORMAT, DDS_HEADER_DXT10).
-// The file: "DDS " | DDS_HEADER (124 bytes) | DDS_HEADER_DXT10 (20 bytes) | texel data. The
-// pixel format is FourCC "DX10" and the DX10 header names DXGI_FORMAT_R16G16B16A16_FLOAT (or
-// R32G32B32A32_FLOAT), a 2D
-// resource with miscFlag TEXTURECUBE and arraySize 1 (one cube). A cube's data is stored face by
-// face (+X, -X, +Y, -Y, +Z, -Z), each face with its whole mip chain, largest first; every mip is
-// row-major from its top row (D3D's cube orientation = CONVENTIONS.md's).
+// DDS writer (Microsoft "DDS" programming guide: DDS_HEADER, DDS_PIXELFORMAT, DDS_HEADER_DXT10;
+// docs/containers.md). The file: "DDS " | DDS_HEADER (124 bytes) | DDS_HEADER_DXT10 (20 bytes) |
+// texel data. The pixel format is FourCC "DX10" and the DX10 header names
+// DXGI_FORMAT_R16G16B16A16_FLOAT (or R32G32B32A32_FLOAT, BC6H_UF16), a 2D resource with miscFlag
+// TEXTURECUBE and arraySize 1 (one cube). For the uncompressed formats dwPitchOrLinearSize is the
+// pitch of mip 0 (DDSD_PITCH); for BC6H it is the linear size of mip 0 of one face, the guide's
+// max(1, (width + 3) / 4) * 16 bytes per block row times the block rows (DDSD_LINEARSIZE), and
+// every mip down to 1x1 is whole 4x4 blocks (a 2x2 or 1x1 mip is one block). A cube's data is
+// stored face by face (+X, -X, +Y, -Y, +Z, -Z), each face with its whole mip chain, largest first;
+// every mip is row-major from its top row (D3D's cube orientation = CONVENTIONS.md's).
+#include <algorithm>
+
 #include "engine/base/errors.h"
 #include "engine/containers/byte_writer.h"
 #include "engine/containers/containers.h"
@@ -17,6 +22,7 @@ constexpr std::uint32_t kDdsdCaps = 0x1;
 constexpr std::uint32_t kDdsdHeight = 0x2;
 constexpr std::uint32_t kDdsdWidth = 0x4;
 constexpr std::uint32_t kDdsdPitch = 0x8;
+constexpr std::uint32_t kDdsdLinearSize = 0x80000;
 constexpr std::uint32_t kDdsdPixelFormat = 0x1000;
 constexpr std::uint32_t kDdsdMipMapCount = 0x20000;
 constexpr std::uint32_t kDdpfFourCc = 0x4;
@@ -27,9 +33,9 @@ constexpr std::uint32_t kDdsCaps2Cubemap = 0x200;
 constexpr std::uint32_t kDdsCaps2AllFaces = 0xFC00;  // POSITIVEX ... NEGATIVEZ (0x400 .. 0x8000)
 constexpr std::uint32_t kDxgiR32G32B32A32Float = 2;
 constexpr std::uint32_t kDxgiR16G16B16A16Float = 10;
+constexpr std::uint32_t kDxgiBc6hUf16 = 95;
 constexpr std::uint32_t kD3d10ResourceDimensionTexture2d = 3;
 constexpr std::uint32_t kDdsResourceMiscTextureCube = 0x4;
-constexpr std::uint16_t kHalfOne = 0x3C00;
 
 std::uint32_t FourCc(const char (&s)[5]) {
   return static_cast<std::uint32_t>(static_cast<std::uint8_t>(s[0])) |
@@ -40,20 +46,26 @@ std::uint32_t FourCc(const char (&s)[5]) {
 
 }  // namespace
 
-std::int64_t WriteDdsCube(OutputFiles& out, const std::string& name, std::span<const CubeMap> mips,
-                          Ktx2Format format) {
+CubeFileStats WriteDdsCube(OutputFiles& out, const std::string& name, std::span<const CubeMap> mips,
+                           Ktx2Format format) {
   CheckMipChain(name, mips, "DDS");
+  if (format == Ktx2Format::kAstc4x4Hdr) {
+    throw EngineError(ErrorCode::kInternal, name + ": DDS does not hold ASTC");
+  }
   const int s0 = mips[0].size;
   const auto size = static_cast<std::uint32_t>(s0);
-  const bool half = format == Ktx2Format::kRgba16f;
+  const bool bc6h = format == Ktx2Format::kBc6h;
+  std::uint32_t pitch = size * (format == Ktx2Format::kRgba16f ? 8u : 16u);
+  if (bc6h) pitch = std::max(1u, (size + 3) / 4) * 16 * std::max(1u, (size + 3) / 4);
   containers_internal::ByteWriter w;
   w.U32(FourCc("DDS "));
   // DDS_HEADER
   w.U32(124);  // dwSize
-  w.U32(kDdsdCaps | kDdsdHeight | kDdsdWidth | kDdsdPitch | kDdsdPixelFormat | kDdsdMipMapCount);
+  w.U32(kDdsdCaps | kDdsdHeight | kDdsdWidth | (bc6h ? kDdsdLinearSize : kDdsdPitch) |
+        kDdsdPixelFormat | kDdsdMipMapCount);
   w.U32(size);                                     // dwHeight
   w.U32(size);                                     // dwWidth
-  w.U32(size * (half ? 8u : 16u));                 // dwPitchOrLinearSize: bytes per row of mip 0
+  w.U32(pitch);                                    // dwPitchOrLinearSize (mip 0, see above)
   w.U32(0);                                        // dwDepth
   w.U32(static_cast<std::uint32_t>(mips.size()));  // dwMipMapCount
   for (int i = 0; i < 11; ++i) w.U32(0);           // dwReserved1
@@ -68,30 +80,42 @@ std::int64_t WriteDdsCube(OutputFiles& out, const std::string& name, std::span<c
   w.U32(0);                                                                            // dwCaps4
   w.U32(0);  // dwReserved2
   // DDS_HEADER_DXT10
-  w.U32(half ? kDxgiR16G16B16A16Float : kDxgiR32G32B32A32Float);
+  w.U32(bc6h                             ? kDxgiBc6hUf16
+        : format == Ktx2Format::kRgba16f ? kDxgiR16G16B16A16Float
+                                         : kDxgiR32G32B32A32Float);
   w.U32(kD3d10ResourceDimensionTexture2d);
   w.U32(kDdsResourceMiscTextureCube);
   w.U32(1);  // arraySize: one cube
   w.U32(0);  // miscFlags2: DDS_ALPHA_MODE_UNKNOWN
-  std::int64_t clamped = 0;
-  for (int f = 0; f < kFaceCount; ++f) {
-    for (const CubeMap& cube : mips) {
-      for (int j = 0; j < cube.size; ++j) {
-        for (int i = 0; i < cube.size; ++i) {
-          const float* p = cube.Texel(f, i, j);
-          if (half) {
-            for (int c = 0; c < 3; ++c) w.U16(ToHalfClamped(p[c], clamped));
-            w.U16(kHalfOne);
-          } else {
-            for (int c = 0; c < 3; ++c) w.F32(p[c]);
-            w.F32(1.0f);
-          }
-        }
-      }
-    }
+  CubeFileStats stats;
+  EncodingErrorSum sum;
+  std::vector<EncodedMip> encoded;
+  for (const CubeMap& cube : mips) {
+    encoded.push_back(EncodeMip(cube, format));
+    stats.half_clamped += encoded.back().half_clamped;
+    stats.mip_errors.push_back(MeasureCubeEncodingError(cube, encoded.back().decoded));
+    sum.AddCube(cube, encoded.back().decoded);
   }
+  stats.error = sum.Result();
+  for (int f = 0; f < kFaceCount; ++f)
+    for (const EncodedMip& m : encoded) w.Bytes(m.faces[f].data(), m.faces[f].size());
+  stats.bytes = w.size();
   out.Add(name, w.str());
-  return clamped;
+  return stats;
+}
+
+const char* DxgiFormatName(Ktx2Format format) {
+  switch (format) {
+    case Ktx2Format::kRgba16f:
+      return "DXGI_FORMAT_R16G16B16A16_FLOAT";
+    case Ktx2Format::kRgba32f:
+      return "DXGI_FORMAT_R32G32B32A32_FLOAT";
+    case Ktx2Format::kBc6h:
+      return "DXGI_FORMAT_BC6H_UF16";
+    case Ktx2Format::kAstc4x4Hdr:
+      return "";
+  }
+  return "";
 }
 
 }  // namespace probebake::engine

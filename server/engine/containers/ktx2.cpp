@@ -1,12 +1,17 @@
 // KTX 2.0 writer (Khronos KTX File Format Specification 2.0, sections 3-4; Khronos Data Format
-// Specification 1.3 for the descriptor). Layout of the file written here:
+// Specification 1.3 for the descriptor; docs/containers.md). Layout of the file written here:
 //   identifier (12 bytes) | header (9 x UInt32) | index (dfd, kvd: 4 x UInt32; sgd: 2 x UInt64)
 //   | level index (levelCount x {byteOffset, byteLength, uncompressedByteLength}: UInt64, level 0
 //   first = the largest mip) | DFD | key/value data | mip data, the SMALLEST mip first (level
 //   levelCount-1 ... level 0), each preceded by mipPadding up to a multiple of
-//   lcm(texel block size, 4) bytes (8 for RGBA16F, 16 for RGBA32F), as the spec requires without
-//   supercompression. A cube level holds its six faces in order +X, -X, +Y, -Y, +Z, -Z, each
-//   row-major from its top row (KTX's cube orientation = CONVENTIONS.md's).
+//   lcm(texel block size, 4) bytes (8 for RGBA16F, 16 for RGBA32F, BC6H and ASTC 4x4) without
+//   supercompression, none with it (alignment 1). A cube level holds its six faces in order
+//   +X, -X, +Y, -Y, +Z, -Z, each row-major from its top row, or its 4x4 blocks in row-major block
+//   order (KTX's cube orientation = CONVENTIONS.md's). With Zstandard supercompression (scheme 2)
+//   each level's bytes are one zstd frame of their own, uncompressedByteLength the level's size
+//   before compression, and there is no supercompression global data.
+#include <zstd.h>
+
 #include <numeric>
 
 #include "engine/base/errors.h"
@@ -21,8 +26,51 @@ namespace {
 constexpr std::uint8_t kIdentifier[12] = {0xAB, 0x4B, 0x54, 0x58, 0x20, 0x32,
                                           0x30, 0xBB, 0x0D, 0x0A, 0x1A, 0x0A};
 constexpr std::uint32_t kVkR16G16B16A16Sfloat = 97;
-constexpr std::uint16_t kHalfOne = 0x3C00;  // 1.0 as IEEE binary16 (the alpha channel)
 constexpr std::uint32_t kVkR32G32B32A32Sfloat = 109;
+constexpr std::uint32_t kVkBc6hUfloatBlock = 143;
+constexpr std::uint32_t kVkAstc4x4SfloatBlockExt = 1000066000;
+constexpr std::uint32_t kSupercompressionZstd = 2;
+// Zstandard level of the supercompressed files (docs/containers.md, "Supercompression": the
+// level whose time stays within the encode budget at face size 1024).
+constexpr int kZstdLevel = 9;
+
+std::uint32_t VkFormat(Ktx2Format format) {
+  switch (format) {
+    case Ktx2Format::kRgba16f:
+      return kVkR16G16B16A16Sfloat;
+    case Ktx2Format::kRgba32f:
+      return kVkR32G32B32A32Sfloat;
+    case Ktx2Format::kBc6h:
+      return kVkBc6hUfloatBlock;
+    case Ktx2Format::kAstc4x4Hdr:
+      return kVkAstc4x4SfloatBlockExt;
+  }
+  return 0;
+}
+
+// The basic descriptor block of a 4x4 block-compressed format: one 128-bit sample of colour model
+// KHR_DF_MODEL_BC6H (131) or KHR_DF_MODEL_ASTC (162), channel 0 (BC6H_COLOR / ASTC_DATA), with
+// the FLOAT qualifier (and SIGNED for ASTC's SFLOAT); sampleLower / sampleUpper 0.0f / 1.0f for
+// UFLOAT and -1.0f / 1.0f for SFLOAT, as the Data Format spec's float samples take them.
+void WriteBlockDfd(containers_internal::ByteWriter& w, Ktx2Format format) {
+  const bool astc = format == Ktx2Format::kAstc4x4Hdr;
+  const std::uint32_t block_size = 24 + 16;
+  w.U32(4 + block_size);                // dfdTotalSize
+  w.U32(0);                             // vendorId 0 (Khronos) | descriptorType 0 (basic) << 17
+  w.U32(2u | (block_size << 16));       // versionNumber 2 (KDF 1.3) | descriptorBlockSize
+  w.U8(astc ? 162 : 131);               // colorModel KHR_DF_MODEL_ASTC / KHR_DF_MODEL_BC6H
+  w.U8(1);                              // colorPrimaries KHR_DF_PRIMARIES_BT709
+  w.U8(1);                              // transferFunction KHR_DF_TRANSFER_LINEAR
+  w.U8(0);                              // flags KHR_DF_FLAG_ALPHA_STRAIGHT
+  w.U32(3u | (3u << 8));                // texelBlockDimension0..3 (value - 1): 4x4x1x1
+  w.U8(16);                             // bytesPlane0: one 128-bit block
+  for (int i = 1; i < 8; ++i) w.U8(0);  // bytesPlane1..7
+  const std::uint32_t qualifiers = astc ? (0x80 | 0x40) : 0x80;  // FLOAT (| SIGNED)
+  w.U32((127u << 16) | (qualifiers << 24));  // bitOffset 0, bitLength 128 - 1, channel 0
+  w.U32(0);                                  // samplePosition0..3
+  w.U32(astc ? 0xBF800000u : 0u);            // sampleLower: -1.0f or 0.0f
+  w.U32(0x3F800000u);                        // sampleUpper: 1.0f
+}
 
 // The basic data format descriptor block of an unpacked RGBA float format: colour model RGBSDA,
 // BT.709 primaries, linear transfer, straight alpha, 1x1x1x1 texel blocks, one plane of 4 samples
@@ -65,31 +113,33 @@ void WriteKeyValue(containers_internal::ByteWriter& w, const std::string& key,
 
 }  // namespace
 
-std::int64_t WriteKtx2Cube(OutputFiles& out, const std::string& name, std::span<const CubeMap> mips,
-                           Ktx2Format format) {
+CubeFileStats WriteKtx2Cube(OutputFiles& out, const std::string& name,
+                            std::span<const CubeMap> mips, Ktx2Format format,
+                            Ktx2Supercompression supercompression) {
   CheckMipChain(name, mips, "KTX2");
   const int s0 = mips[0].size;
-  const bool half = format == Ktx2Format::kRgba16f;
-  const std::uint32_t channel_bits = half ? 16 : 32;
-  const std::uint32_t texel_bytes = channel_bits / 8 * 4;
-  const std::size_t alignment = std::lcm<std::size_t>(texel_bytes, 4);
+  const bool block = format == Ktx2Format::kBc6h || format == Ktx2Format::kAstc4x4Hdr;
+  const bool zstd = supercompression == Ktx2Supercompression::kZstd;
+  const std::uint32_t channel_bits = format == Ktx2Format::kRgba16f ? 16 : 32;
+  const std::uint32_t texel_bytes = block ? 16 : channel_bits / 8 * 4;
+  const std::size_t alignment = zstd ? 1 : std::lcm<std::size_t>(texel_bytes, 4);
   const auto level_count = static_cast<std::uint32_t>(mips.size());
 
   containers_internal::ByteWriter w;
   w.Bytes(kIdentifier, sizeof kIdentifier);
-  w.U32(half ? kVkR16G16B16A16Sfloat : kVkR32G32B32A32Sfloat);  // vkFormat
-  w.U32(channel_bits / 8);                                      // typeSize
-  w.U32(static_cast<std::uint32_t>(s0));                        // pixelWidth
-  w.U32(static_cast<std::uint32_t>(s0));                        // pixelHeight
-  w.U32(0);                                                     // pixelDepth
-  w.U32(0);                                                     // layerCount (not an array)
-  w.U32(6);                                                     // faceCount
-  w.U32(level_count);                                           // levelCount
-  w.U32(0);                                                     // supercompressionScheme none
+  w.U32(VkFormat(format));                  // vkFormat
+  w.U32(block ? 1 : channel_bits / 8);      // typeSize (1 for block formats)
+  w.U32(static_cast<std::uint32_t>(s0));    // pixelWidth
+  w.U32(static_cast<std::uint32_t>(s0));    // pixelHeight
+  w.U32(0);                                 // pixelDepth
+  w.U32(0);                                 // layerCount (not an array)
+  w.U32(6);                                 // faceCount
+  w.U32(level_count);                       // levelCount
+  w.U32(zstd ? kSupercompressionZstd : 0);  // supercompressionScheme
   const std::size_t index_at = w.size();
   for (int i = 0; i < 4; ++i)
     w.U32(0);  // dfdByteOffset, dfdByteLength, kvdByteOffset, kvdByteLength
-  w.U64(0);    // sgdByteOffset
+  w.U64(0);    // sgdByteOffset (no global data for zstd)
   w.U64(0);    // sgdByteLength
   const std::size_t level_index_at = w.size();
   for (std::uint32_t i = 0; i < level_count; ++i) {
@@ -98,7 +148,11 @@ std::int64_t WriteKtx2Cube(OutputFiles& out, const std::string& name, std::span<
     w.U64(0);
   }
   const std::size_t dfd_at = w.size();
-  WriteDfd(w, channel_bits);
+  if (block) {
+    WriteBlockDfd(w, format);
+  } else {
+    WriteDfd(w, channel_bits);
+  }
   const std::size_t kvd_at = w.size();
   WriteKeyValue(w, "KTXwriter", std::string("probebake ") + kEngineVersion);
   const std::size_t kvd_end = w.size();
@@ -107,28 +161,55 @@ std::int64_t WriteKtx2Cube(OutputFiles& out, const std::string& name, std::span<
   w.PatchU32(index_at + 8, static_cast<std::uint32_t>(kvd_at));
   w.PatchU32(index_at + 12, static_cast<std::uint32_t>(kvd_end - kvd_at));
 
-  std::int64_t clamped = 0;
+  CubeFileStats stats;
+  stats.mip_errors.resize(mips.size());
+  EncodingErrorSum sum;
+  std::vector<EncodedMip> encoded(mips.size());
+  for (std::size_t l = 0; l < mips.size(); ++l) {
+    encoded[l] = EncodeMip(mips[l], format);
+    stats.half_clamped += encoded[l].half_clamped;
+    stats.mip_errors[l] = MeasureCubeEncodingError(mips[l], encoded[l].decoded);
+    sum.AddCube(mips[l], encoded[l].decoded);
+  }
+  stats.error = sum.Result();
   for (std::size_t l = mips.size(); l-- > 0;) {
+    std::string level;
+    for (const std::string& face : encoded[l].faces) level += face;
     w.PadTo(alignment);  // mipPadding
     const std::size_t at = w.size();
-    const CubeMap& cube = mips[l];
-    for (std::size_t t = 0; t < cube.TexelCount(); ++t) {
-      const float* p = &cube.texels[t * 3];
-      if (half) {
-        for (int c = 0; c < 3; ++c) w.U16(ToHalfClamped(p[c], clamped));
-        w.U16(kHalfOne);
-      } else {
-        for (int c = 0; c < 3; ++c) w.F32(p[c]);
-        w.F32(1.0f);
+    if (zstd) {
+      std::string packed(ZSTD_compressBound(level.size()), '\0');
+      const std::size_t n =
+          ZSTD_compress(packed.data(), packed.size(), level.data(), level.size(), kZstdLevel);
+      if (ZSTD_isError(n)) {
+        throw EngineError(ErrorCode::kInternal,
+                          name + ": zstd compression failed: " + ZSTD_getErrorName(n));
       }
+      w.Bytes(packed.data(), n);
+    } else {
+      w.Bytes(level.data(), level.size());
     }
-    const std::uint64_t length = w.size() - at;
     w.PatchU64(level_index_at + 24 * l + 0, at);
-    w.PatchU64(level_index_at + 24 * l + 8, length);
-    w.PatchU64(level_index_at + 24 * l + 16, length);  // uncompressedByteLength
+    w.PatchU64(level_index_at + 24 * l + 8, w.size() - at);
+    w.PatchU64(level_index_at + 24 * l + 16, level.size());  // uncompressedByteLength
   }
+  stats.bytes = w.size();
   out.Add(name, w.str());
-  return clamped;
+  return stats;
+}
+
+const char* VkFormatName(Ktx2Format format) {
+  switch (format) {
+    case Ktx2Format::kRgba16f:
+      return "VK_FORMAT_R16G16B16A16_SFLOAT";
+    case Ktx2Format::kRgba32f:
+      return "VK_FORMAT_R32G32B32A32_SFLOAT";
+    case Ktx2Format::kBc6h:
+      return "VK_FORMAT_BC6H_UFLOAT_BLOCK";
+    case Ktx2Format::kAstc4x4Hdr:
+      return "VK_FORMAT_ASTC_4x4_SFLOAT_BLOCK_EXT";
+  }
+  return "";
 }
 
 }  // namespace probebake::engine

@@ -23,7 +23,21 @@ std::string_view MipChainName(MipChain m) {
 }
 
 std::string_view Ktx2FormatName(Ktx2Format f) {
-  return f == Ktx2Format::kRgba32f ? "rgba32f" : "rgba16f";
+  switch (f) {
+    case Ktx2Format::kRgba16f:
+      return "rgba16f";
+    case Ktx2Format::kRgba32f:
+      return "rgba32f";
+    case Ktx2Format::kBc6h:
+      return "bc6h";
+    case Ktx2Format::kAstc4x4Hdr:
+      return "astc_4x4_hdr";
+  }
+  return "?";
+}
+
+std::string_view Ktx2SupercompressionName(Ktx2Supercompression s) {
+  return s == Ktx2Supercompression::kZstd ? "zstd" : "none";
 }
 
 }  // namespace probebake::engine

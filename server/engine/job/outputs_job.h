@@ -10,8 +10,8 @@
 namespace probebake::engine {
 
 enum class Container {
-  kKtx2,    // KTX 2.0 cube with the specular levels as mips; irradiance as its own KTX2 file
-  kDds,     // DDS with the DX10 header, cube, RGBA16F (or RGBA32F), the specular levels as mips
+  kKtx2,  // KTX 2.0 cube with the specular levels as mips; irradiance as its own KTX2 file
+  kDds,   // DDS with the DX10 header, cube, RGBA16F (or RGBA32F, BC6H), the specular levels as mips
   kExrMip,  // OpenEXR cube environment map (envmap attribute, OpenEXR face orientation), mipmapped
   kGltf,    // glTF 2.0 with EXT_lights_image_based (SH order 3 + RGBD PNG specular faces)
   kShJson,  // sh.json: radiance and irradiance forms of the SH coefficients
@@ -28,13 +28,21 @@ enum class MipChain { kResample, kPerLevel };
 
 // Texel format of the KTX2 and DDS files. rgba16f: VK_FORMAT_R16G16B16A16_SFLOAT /
 // DXGI_FORMAT_R16G16B16A16_FLOAT (values above 65504 clamp and are counted); rgba32f:
-// VK_FORMAT_R32G32B32A32_SFLOAT / DXGI_FORMAT_R32G32B32A32_FLOAT.
-enum class Ktx2Format { kRgba16f, kRgba32f };
+// VK_FORMAT_R32G32B32A32_SFLOAT / DXGI_FORMAT_R32G32B32A32_FLOAT; bc6h: VK_FORMAT_BC6H_UFLOAT_BLOCK
+// / DXGI_FORMAT_BC6H_UF16 (our encoder, containers/bc6h.h); astc_4x4_hdr (KTX2 only):
+// VK_FORMAT_ASTC_4x4_SFLOAT_BLOCK_EXT, encoded by libastcenc with the HDR profile
+// (docs/containers.md).
+enum class Ktx2Format { kRgba16f, kRgba32f, kBc6h, kAstc4x4Hdr };
+
+// Supercompression of the KTX2 files' levels: none or Zstandard (KTX 2.0 scheme 2), every level
+// compressed on its own.
+enum class Ktx2Supercompression { kNone, kZstd };
 
 struct OutputsJob {
   std::vector<Container> containers;  // distinct, sorted by enumerator (the canonical order)
   Ktx2Format ktx2_format = Ktx2Format::kRgba16f;
   Ktx2Format dds_format = Ktx2Format::kRgba16f;
+  Ktx2Supercompression ktx2_supercompression = Ktx2Supercompression::kNone;
   MipChain mip_chain = MipChain::kResample;
 
   bool Has(Container c) const {
@@ -47,5 +55,6 @@ struct OutputsJob {
 std::string_view ContainerName(Container c);
 std::string_view MipChainName(MipChain m);
 std::string_view Ktx2FormatName(Ktx2Format f);
+std::string_view Ktx2SupercompressionName(Ktx2Supercompression s);
 
 }  // namespace probebake::engine

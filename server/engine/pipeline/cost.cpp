@@ -37,6 +37,11 @@ constexpr double kShSecondsPerTexelTerm = 2.0e-9;            // per source texel
 constexpr double kEncodeBytesPerSecond = 2.5e7;              // EXR ZIP encoding, one thread
 constexpr double kBoxSecondsPerTexel = 5.0e-8;               // box / gaussian: per source texel
 constexpr double kPreviewSeconds = 5.0;
+// The compressed texel formats of the KTX2 and DDS containers, one thread (docs/containers.md,
+// "Cost"): the BC6H encoder and libastcenc's "fast" ASTC 4x4 HDR preset, measured on the
+// reference machine and rounded down.
+constexpr double kBc6hTexelsPerSecond = 2.0e5;
+constexpr double kAstcTexelsPerSecond = 2.0e5;
 
 double CubeTexels(int size) { return 6.0 * static_cast<double>(size) * size; }
 
@@ -136,8 +141,19 @@ class Estimate {
     int repacks = 0;
     for (Container c : outputs.containers) repacks += c == Container::kShJson ? 0 : 1;
     if (repacks == 0) return;
+    double encode_seconds = 0.0;
+    const auto rate = [](Ktx2Format f) {
+      return f == Ktx2Format::kBc6h         ? kBc6hTexelsPerSecond
+             : f == Ktx2Format::kAstc4x4Hdr ? kAstcTexelsPerSecond
+                                            : 0.0;
+    };
+    if (outputs.Has(Container::kKtx2) && rate(outputs.ktx2_format) > 0)
+      encode_seconds += output_texels_ / rate(outputs.ktx2_format);
+    if (outputs.Has(Container::kDds) && rate(outputs.dds_format) > 0)
+      encode_seconds += output_texels_ / rate(outputs.dds_format);
     Add("outputs.containers", output_texels_ * kContainerBytesPerTexel * repacks,
-        output_texels_ * kContainerBytesPerTexel * repacks / kEncodeBytesPerSecond);
+        output_texels_ * kContainerBytesPerTexel * repacks / kEncodeBytesPerSecond +
+            encode_seconds);
   }
 
   JobCost Finish(const Job& job) {
