@@ -6,7 +6,9 @@
 #include <gtest/gtest.h>
 
 // Protobuf (through spec_convert.h) before OpenImageIO (see containers_test.cpp).
+// clang-format off
 #include "service/spec_convert.h"
+// clang-format on
 
 #include <Imath/half.h>
 #include <OpenImageIO/imageio.h>

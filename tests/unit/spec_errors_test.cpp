@@ -93,6 +93,11 @@ const std::vector<BadSpec>& BadSpecs() {
       BadSpec{R"({"irradiance": {"size": 8})", {"spec"}},
       // nothing asked for
       BadSpec{R"({})", {"spec"}}, BadSpec{R"({"input": {"layout": "auto"}})", {"spec"}},
+      // compressed container formats (docs/containers.md): ASTC is KTX2-only
+      BadSpec{R"({"sh": {}, "outputs": {"ktx2_format": "bc7"}})", {"outputs.ktx2_format", "bc7"}},
+      BadSpec{R"({"sh": {}, "outputs": {"dds_format": "astc_4x4_hdr"}})", {"outputs.dds_format"}},
+      BadSpec{R"({"sh": {}, "outputs": {"ktx2_supercompression": "zlib"}})",
+              {"outputs.ktx2_supercompression", "zlib"}},
       // a key given twice: protobuf's parser would keep the last one silently
       BadSpec{R"({"irradiance": {"size": 8, "size": 1024}})", {"irradiance.size", "twice"}},
       BadSpec{R"({"sh": {}, "sh": {"order": 8}})", {"spec: sh", "twice"}},

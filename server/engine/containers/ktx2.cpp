@@ -30,9 +30,10 @@ constexpr std::uint32_t kVkR32G32B32A32Sfloat = 109;
 constexpr std::uint32_t kVkBc6hUfloatBlock = 143;
 constexpr std::uint32_t kVkAstc4x4SfloatBlockExt = 1000066000;
 constexpr std::uint32_t kSupercompressionZstd = 2;
-// Zstandard level of the supercompressed files (docs/containers.md, "Supercompression": the
-// level whose time stays within the encode budget at face size 1024).
-constexpr int kZstdLevel = 9;
+// Zstandard level of the supercompressed files: zstd's default, 3 (docs/containers.md, "Zstandard
+// supercompression": levels 9 and 19 saved 1.5 % and 3 % more of an RGBA32F chain for 1.5 and 7
+// times the time).
+constexpr int kZstdLevel = 3;
 
 std::uint32_t VkFormat(Ktx2Format format) {
   switch (format) {

@@ -38,10 +38,11 @@ constexpr double kEncodeBytesPerSecond = 2.5e7;              // EXR ZIP encoding
 constexpr double kBoxSecondsPerTexel = 5.0e-8;               // box / gaussian: per source texel
 constexpr double kPreviewSeconds = 5.0;
 // The compressed texel formats of the KTX2 and DDS containers, one thread (docs/containers.md,
-// "Cost"): the BC6H encoder and libastcenc's "fast" ASTC 4x4 HDR preset, measured on the
-// reference machine and rounded down.
-constexpr double kBc6hTexelsPerSecond = 2.0e5;
-constexpr double kAstcTexelsPerSecond = 2.0e5;
+// "Cost"): the BC6H encoder (measured 1.1e5 - 1.7e5 texels/s on tests/data/sunset.exr's chain)
+// and libastcenc's "fast" ASTC 4x4 HDR preset (measured 3.0e5 - 3.8e5), rounded down.
+constexpr double kBc6hTexelsPerSecond = 1.0e5;
+constexpr double kAstcTexelsPerSecond = 2.5e5;
+constexpr double kZstdBytesPerSecond = 2.0e7;  // KTX2 zstd level 3 (measured 2e7 - 4e7)
 
 double CubeTexels(int size) { return 6.0 * static_cast<double>(size) * size; }
 
@@ -151,6 +152,9 @@ class Estimate {
       encode_seconds += output_texels_ / rate(outputs.ktx2_format);
     if (outputs.Has(Container::kDds) && rate(outputs.dds_format) > 0)
       encode_seconds += output_texels_ / rate(outputs.dds_format);
+    if (outputs.Has(Container::kKtx2) &&
+        outputs.ktx2_supercompression == Ktx2Supercompression::kZstd)
+      encode_seconds += output_texels_ * kContainerBytesPerTexel / kZstdBytesPerSecond;
     Add("outputs.containers", output_texels_ * kContainerBytesPerTexel * repacks,
         output_texels_ * kContainerBytesPerTexel * repacks / kEncodeBytesPerSecond +
             encode_seconds);
