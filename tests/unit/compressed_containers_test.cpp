@@ -60,14 +60,15 @@ std::uint32_t GetU32(const std::vector<std::byte>& b, std::size_t at) {
   return v;
 }
 
-// A 2D BC6H_UF16 DDS (DX10 header, one mip) of blocks_x x blocks_y blocks.
-std::string Bc6hDds(const std::vector<bc6h::Block>& blocks, int blocks_x, int blocks_y) {
+// A 2D BC6H_UF16 DDS (DX10 header, one mip) of width x height texels holding `blocks` (whole
+// 4x4 blocks, row-major).
+std::string Bc6hDds(const std::string& blocks, int width, int height) {
   std::string s = "DDS ";
   PutU32(s, 124);
   PutU32(s, 0x1 | 0x2 | 0x4 | 0x1000 | 0x80000);  // CAPS HEIGHT WIDTH PIXELFORMAT LINEARSIZE
-  PutU32(s, static_cast<std::uint32_t>(4 * blocks_y));
-  PutU32(s, static_cast<std::uint32_t>(4 * blocks_x));
-  PutU32(s, static_cast<std::uint32_t>(16 * blocks.size()));
+  PutU32(s, static_cast<std::uint32_t>(height));
+  PutU32(s, static_cast<std::uint32_t>(width));
+  PutU32(s, static_cast<std::uint32_t>(blocks.size()));
   PutU32(s, 0);
   PutU32(s, 1);
   for (int i = 0; i < 11; ++i) PutU32(s, 0);
@@ -78,8 +79,7 @@ std::string Bc6hDds(const std::vector<bc6h::Block>& blocks, int blocks_x, int bl
   PutU32(s, 0x1000);
   for (int i = 0; i < 4; ++i) PutU32(s, 0);
   for (const std::uint32_t v : {95u, 3u, 0u, 1u, 0u}) PutU32(s, v);  // BC6H_UF16, TEXTURE2D
-  for (const bc6h::Block& b : blocks) s.append(reinterpret_cast<const char*>(b.data()), 16);
-  return s;
+  return s + blocks;
 }
 
 // Reads subimage 0, mip `mip` of `path` with OpenImageIO as half bits (RGB).
@@ -115,7 +115,9 @@ TEST(Bc6h, DecoderAgreesWithOpenImageIoOnEveryMode) {
     blocks.push_back(b);
   }
   testing::ScratchDir dir("bc6h_modes");
-  testing::WriteText(dir.File("modes.dds"), Bc6hDds(blocks, kBlocksX, kBlocksY));
+  std::string raw;
+  for (const bc6h::Block& b : blocks) raw.append(reinterpret_cast<const char*>(b.data()), 16);
+  testing::WriteText(dir.File("modes.dds"), Bc6hDds(raw, 4 * kBlocksX, 4 * kBlocksY));
   int w = 0, h = 0;
   const std::vector<std::uint16_t> oiio = ReadHalfWithOiio(dir.File("modes.dds"), 0, &w, &h);
   ASSERT_EQ(w, 4 * kBlocksX);
@@ -209,15 +211,18 @@ testing::RgbImage SmoothProbe() {
   return img;
 }
 
-std::string Spec(const std::string& outputs) {
+// Levels 16, 8, 4 (a halving chain), or with `tiny` 16, 8, 4, 2, 1 (down to one texel).
+std::string Spec(const std::string& outputs, bool tiny) {
+  const std::string levels =
+      tiny ? R"([{"roughness": 0.0, "size": 16}, {"roughness": 0.2, "size": 8},
+                {"roughness": 0.4, "size": 4}, {"roughness": 0.7, "size": 2},
+                {"roughness": 1.0, "size": 1}])"
+           : R"([{"roughness": 0.0, "size": 16}, {"roughness": 0.4, "size": 8},
+                {"roughness": 1.0, "size": 4}])";
   return std::string(R"({"input": {"layout": "cube_stack"},
                          "irradiance": {"size": 4, "profile": "reference"},
-                         "specular": {"lobe": "ggx", "profile": "reference",
-                                      "levels": [{"roughness": 0.0, "size": 16},
-                                                 {"roughness": 0.4, "size": 8},
-                                                 {"roughness": 1.0, "size": 4}]},
-                         "outputs": )") +
-         outputs + "}";
+                         "specular": {"lobe": "ggx", "profile": "reference", "levels": )") +
+         levels + R"(}, "outputs": )" + outputs + "}";
 }
 
 CubeMap ReadCube(const std::string& path) {
@@ -235,19 +240,19 @@ struct BakeOut {
   std::string Out(const std::string& name) const { return dir->File("out/" + name); }
 };
 
-const BakeOut& Baked(const std::string& name, const std::string& outputs) {
+const BakeOut& Baked(const std::string& name, const std::string& outputs, bool tiny = false) {
   static std::map<std::string, std::unique_ptr<BakeOut>> bakes;
   auto& b = bakes[name];
   if (b) return *b;
   b = std::make_unique<BakeOut>();
   b->dir = std::make_unique<testing::ScratchDir>("compressed_" + name);
   testing::WriteExr(b->dir->File("probe.exr"), SmoothProbe(), true);
-  const int code =
-      testing::RunBakeInProcess(b->dir->File("probe.exr"), Spec(outputs), b->dir->File("out"));
+  const int code = testing::RunBakeInProcess(b->dir->File("probe.exr"), Spec(outputs, tiny),
+                                             b->dir->File("out"));
   EXPECT_EQ(code, 0) << name;
   if (code != 0) return *b;
   b->manifest = testing::ReadJson(b->Out("manifest.json"));
-  for (int l = 0; l < 3; ++l)
+  for (int l = 0; l < (tiny ? 5 : 3); ++l)
     b->levels.push_back(ReadCube(b->Out("specular_" + std::to_string(l) + ".exr")));
   b->irradiance = ReadCube(b->Out("irradiance.exr"));
   return *b;
@@ -337,6 +342,55 @@ TEST(CompressedContainers, Bc6hDdsDecodedByOpenImageIo) {
   EXPECT_NEAR(e.rel_rms, m0.at("rel_rms").get<double>(), 1e-12 * e.rel_rms);
   EXPECT_NEAR(e.max_abs, m0.at("max_abs").get<double>(), 1e-12 * e.max_abs);
   EXPECT_GT(e.rel_rms, 0.0);  // BC6H is lossy on this probe: a zero would mean no encoding ran
+}
+
+// Every mip of a chain down to 1x1, each face cut out of the cube DDS as a 2D DDS of its own
+// size: a 2x2 or 1x1 mip is one whole block, found at the offset the DDS layout gives (face-major,
+// mips largest first), and OpenImageIO decodes each to our half values bit for bit; the error of
+// its decode against each float mip is the manifest's figure for that mip.
+TEST(CompressedContainers, Bc6hDdsMipsDownToOneTexel) {
+  const BakeOut& b = Baked("bc6h_tiny", R"({"containers": ["dds"], "dds_format": "bc6h"})", true);
+  ASSERT_EQ(b.levels.size(), 5u);
+  const std::vector<std::byte> bytes = testing::ReadBytes(b.Out("specular.dds"));
+  EXPECT_EQ(GetU32(bytes, 28), 5u);             // dwMipMapCount
+  EXPECT_EQ(bytes.size(), DdsOffset(6, 0, 5));  // 16 + 4 + 1 + 1 + 1 blocks per face
+  EXPECT_EQ(bytes.size(), 148u + 6u * 23u * 16u);
+  const nlohmann::json& mips = b.manifest["containers"]["dds"]["specular"]["files"][0]["mips"];
+  ASSERT_EQ(mips.size(), 5u);
+  for (int m = 0; m < 5; ++m) {
+    const int s = kSize >> m;
+    CubeMap theirs(s);
+    int mismatches = 0;
+    for (int f = 0; f < 6; ++f) {
+      const std::size_t at = DdsOffset(f, m, 5);
+      const std::string blocks(reinterpret_cast<const char*>(&bytes[at]), bc6h::FaceBytes(s));
+      const std::string file =
+          b.dir->File("m" + std::to_string(m) + "f" + std::to_string(f) + ".dds");
+      testing::WriteText(file, Bc6hDds(blocks, s, s));
+      int w = 0, h = 0;
+      const std::vector<std::uint16_t> oiio = ReadHalfWithOiio(file, 0, &w, &h);
+      ASSERT_EQ(w, s);
+      ASSERT_EQ(h, s);
+      std::vector<float> ours(static_cast<std::size_t>(s) * s * 3);
+      bc6h::DecodeImage(reinterpret_cast<const std::uint8_t*>(blocks.data()), s, ours.data());
+      for (int j = 0; j < s; ++j) {
+        for (int i = 0; i < s; ++i) {
+          for (int c = 0; c < 3; ++c) {
+            const std::size_t k = (static_cast<std::size_t>(j) * s + i) * 3 + c;
+            theirs.Texel(f, i, j)[c] = HalfValue(oiio[k]);
+            mismatches += Imath::half(ours[k]).bits() != oiio[k];
+          }
+        }
+      }
+    }
+    EXPECT_EQ(mismatches, 0) << "mip " << m;
+    EXPECT_FALSE(mips[m]["resampled"].get<bool>());
+    const engine::EncodingError e = engine::MeasureCubeEncodingError(b.levels[m], theirs);
+    const nlohmann::json& want = mips[m]["encoding_error"];
+    EXPECT_NEAR(e.rel_rms, want.at("rel_rms").get<double>(), 1e-12 * e.rel_rms + 1e-300) << m;
+    EXPECT_NEAR(e.max_abs, want.at("max_abs").get<double>(), 1e-12 * e.max_abs + 1e-300) << m;
+    EXPECT_EQ(e.texels, want.at("texels").get<std::int64_t>()) << m;
+  }
 }
 
 // The BC6H KTX2 file: ktx-parse reads the container (VK_FORMAT_BC6H_UFLOAT_BLOCK, the BC6H DFD,
