@@ -30,9 +30,10 @@ void Put32(std::string& s, float f) {
   for (int i = 0; i < 4; ++i) s.push_back(static_cast<char>((v >> (8 * i)) & 0xFF));
 }
 
-// ASTC 4x4, HDR RGB with LDR alpha (alpha is 1 everywhere): libastcenc at kAstcQuality, one
-// thread (the container writers run on the bake's own thread; docs/containers.md, "ASTC HDR").
-const float kAstcQuality = ASTCENC_PRE_FAST;
+// ASTC 4x4, HDR RGB with LDR alpha (alpha is 1 everywhere): libastcenc's "medium" preset, one
+// thread (the container writers run on the bake's own thread; docs/containers.md, "ASTC 4x4 HDR"
+// for the presets measured).
+const float kAstcQuality = ASTCENC_PRE_MEDIUM;
 
 struct AstcContextFree {
   void operator()(astcenc_context* c) const { astcenc_context_free(c); }

@@ -39,7 +39,8 @@ constexpr double kBoxSecondsPerTexel = 5.0e-8;               // box / gaussian: 
 constexpr double kPreviewSeconds = 5.0;
 // The compressed texel formats of the KTX2 and DDS containers, one thread (docs/containers.md,
 // "Cost"): the BC6H encoder (measured 1.1e5 - 1.7e5 texels/s on tests/data/sunset.exr's chain)
-// and libastcenc's "fast" ASTC 4x4 HDR preset (measured 3.0e5 - 3.8e5), rounded down.
+// and libastcenc's "medium" ASTC 4x4 HDR preset (measured 4.6e5 - 6.2e5 on an idle machine,
+// half that under load), rounded down.
 constexpr double kBc6hTexelsPerSecond = 1.0e5;
 constexpr double kAstcTexelsPerSecond = 2.5e5;
 constexpr double kZstdBytesPerSecond = 2.0e7;  // KTX2 zstd level 3 (measured 2e7 - 4e7)
