@@ -177,10 +177,12 @@ int RegionOf(int regions, int partition, int t) {
 
 // --- encoder ---
 
-// A block's target: the half bits of every channel (the domain BC6H interpolates in, close to
-// the logarithm of the value), as h (decoded domain) and u (the unquantised endpoint domain,
+// A block's target: the values themselves (what candidates are scored against) and the half bits
+// of every channel (the domain BC6H interpolates in, close to the logarithm of the value, where
+// endpoints are fitted), as h (decoded domain) and u (the unquantised endpoint domain,
 // h = floor(u * 31 / 64)).
 struct Target {
+  double v[16][3];
   double h[16][3];
   double u[16][3];
 };
@@ -269,7 +271,15 @@ struct Candidate {
   double error = std::numeric_limits<double>::max();
 };
 
-// Picks every texel's index for the quantised endpoints; returns the squared half-bit error.
+// The value of decoded half bits.
+double HalfToDouble(int bits) {
+  Imath::half v;
+  v.setBits(static_cast<std::uint16_t>(bits));
+  return static_cast<float>(v);
+}
+
+// Picks every texel's index for the quantised endpoints; returns the squared error of the decoded
+// values (the manifest's rel_rms is this error, weighted by solid angle, over the values' energy).
 double ChooseIndices(const Target& t, Candidate& c) {
   const Mode& m = kModes[c.mode];
   const int levels = m.regions == 2 ? 8 : 16;
@@ -297,7 +307,7 @@ double ChooseIndices(const Target& t, Candidate& c) {
     for (int k = std::max(0, near - 1); k <= std::min(levels - 1, near + 2); ++k) {
       double e = 0;
       for (int ch = 0; ch < 3; ++ch) {
-        const double d = Interpolate(un[r][0][ch], un[r][1][ch], w[k]) - t.h[i][ch];
+        const double d = HalfToDouble(Interpolate(un[r][0][ch], un[r][1][ch], w[k])) - t.v[i][ch];
         e += d * d;
       }
       if (e < best) {
@@ -412,6 +422,7 @@ Block EncodeBlock(std::span<const float, 48> rgb) {
       float v = rgb[3 * i + c];
       if (!(v > 0)) v = 0;  // negative and NaN
       v = std::min(v, 65504.0f);
+      t.v[i][c] = Imath::half(v);  // the half value (no finer value can be decoded)
       t.h[i][c] = Imath::half(v).bits();
       // The middle of the unquantised values that decode to h (h = floor(u * 31 / 64)).
       t.u[i][c] = (t.h[i][c] + 0.5) * 64.0 / 31.0;
