@@ -28,6 +28,7 @@
 #include "engine/containers/encoding_error.h"
 #include "engine/cubemap/cubemap.h"
 #include "engine/pipeline/bake.h"
+#include "engine/pipeline/cost.h"
 #include "support/test_files.h"
 
 namespace probebake {
@@ -609,6 +610,44 @@ TEST(CompressedContainers, FormatsAndSupercompressionAreInTheCacheKey) {
   // Supercompression belongs to KTX2: without it, the field does not change the key.
   EXPECT_EQ(key(R"({"containers": ["dds"]})"),
             key(R"({"containers": ["dds"], "ktx2_supercompression": "zstd"})"));
+}
+
+// The admission estimate charges the block formats their encode rate (docs/containers.md,
+// "Cost"): a face-1024 mirror level in BC6H is 6 x 1024^2 texels at 1e5 texels/s, 62.9 s more
+// than the same level in rgba16f; in both containers twice that; ASTC at 2.5e5 texels/s.
+TEST(CompressedContainers, EncodeTimeIsChargedInTheEstimate) {
+  engine::ProbeShape shape;
+  shape.width = 4096;
+  shape.height = 2048;
+  shape.channels = 3;
+  shape.layout = engine::Layout::kLatLong;
+  shape.native_face = 1024;
+  shape.face_size = 1024;
+  const auto seconds = [&](engine::Ktx2Format ktx2, engine::Ktx2Format dds, bool both) {
+    engine::Job job;
+    job.specular = engine::SpecularJob{};
+    engine::SpecularLevelJob level;
+    level.roughness = 0.0;
+    level.size = 1024;
+    job.specular->levels.push_back(level);
+    engine::OutputsJob outputs;
+    outputs.containers = both ? std::vector{engine::Container::kKtx2, engine::Container::kDds}
+                              : std::vector{engine::Container::kKtx2};
+    outputs.ktx2_format = ktx2;
+    outputs.dds_format = dds;
+    job.outputs = outputs;
+    for (const engine::CostItem& item : engine::EstimateJobCost(job, shape, false).items)
+      if (item.field == "outputs.containers") return item.seconds;
+    ADD_FAILURE() << "no outputs.containers item";
+    return 0.0;
+  };
+  using F = engine::Ktx2Format;
+  const double texels = 6.0 * 1024 * 1024;
+  const double half = seconds(F::kRgba16f, F::kRgba16f, true);
+  EXPECT_NEAR(seconds(F::kBc6h, F::kRgba16f, false) - seconds(F::kRgba16f, F::kRgba16f, false),
+              texels / 1e5, 1e-6 * texels);
+  EXPECT_NEAR(seconds(F::kBc6h, F::kBc6h, true) - half, 2 * texels / 1e5, 1e-6 * texels);
+  EXPECT_NEAR(seconds(F::kAstc4x4Hdr, F::kRgba16f, true) - half, texels / 2.5e5, 1e-6 * texels);
 }
 
 }  // namespace
