@@ -29,8 +29,8 @@ std::string OutputsKeyText(const std::optional<OutputsJob>& outputs);
 
 // Writes every container `result.job.outputs` asks for into `dir` and returns the manifest's
 // "containers" object: per container the files written and, per file, its mips (which level
-// each holds, at which size, resampled or not) and the count of values clamped to 65504 for
-// half texels. Throws EngineError(kInvalidSpec) for a chain that cannot be built (named field),
+// each holds, at which size, resampled or not), the count of values clamped to 65504 for
+// half texels and, for KTX2 and DDS, each file's bytes and encoding error (per file and per mip). Throws EngineError(kInvalidSpec) for a chain that cannot be built (named field),
 // EngineError(kIo) on a write failure.
 nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out);
 
