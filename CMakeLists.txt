@@ -36,6 +36,8 @@ option(PROBEBAKE_BUILD_TESTS "Build the tests and benchmarks" ON)
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(Dependencies)
 include(EmbedKernels)
+# Install folders (bin, share/man, ...): the binaries, completions and man pages (client/cli).
+include(GNUInstallDirs)
 
 enable_testing()
 

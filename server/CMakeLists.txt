@@ -60,4 +60,5 @@ target_link_libraries(probebake_daemon PUBLIC probebake_service
 add_executable(probebaked main.cpp)
 target_compile_options(probebaked PRIVATE ${PROBEBAKE_WARNINGS})
 target_compile_definitions(probebaked PRIVATE PROBEBAKE_VERSION="${PROJECT_VERSION}")
-target_link_libraries(probebaked PRIVATE probebake_daemon probebake_commands CLI11::CLI11)
+target_link_libraries(probebaked PRIVATE probebake_daemon probebake_commands probebake_command_docs
+  CLI11::CLI11)

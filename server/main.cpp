@@ -4,26 +4,72 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <exception>
+#include <string>
 #include <vector>
 
 #include "commands/command_line.h"
+#include "contract/command_docs.h"
 #include "daemon/health.h"
 #include "daemon/serve.h"
+#include "engine/base/errors.h"
+#include "engine/opencl/kernel_sources.h"
+#include "engine/opencl/runtime.h"
+#include "engine/pipeline/canonical_key.h"
+#include "engine/result/bake_result.h"
 #include "service/exit_codes.h"
 
 #ifndef PROBEBAKE_VERSION
 #define PROBEBAKE_VERSION "0.0.0"
 #endif
 
+namespace {
+
+// `probebaked --version`: what goes into every cache key besides the job (engine version, key
+// encoding, kernel digest; pipeline/canonical_key.h) and the OpenCL device a bake would open
+// (PROBEBAKE_CL_* pick another, as for every bake), or why there is none.
+std::string VersionText() {
+  using namespace probebake::engine;
+  std::string text = std::string("probebaked ") + PROBEBAKE_VERSION + "\n";
+  text += std::string("engine         ") + kEngineVersion + " (cache key " +
+          std::string(kCanonicalKeyFormat) + ")\n";
+  text += "kernel digest  " + std::string(EmbeddedKernelSetDigest()) + "\n";
+  try {
+    const opencl::Runtime runtime(opencl::WithEnvironment({}));
+    text += "device         " + runtime.device_name() + " (" + runtime.platform_name() + ", " +
+            runtime.driver_version() + ")";
+  } catch (const EngineError& e) {
+    text += std::string("device         cpu: the float64 reference (no OpenCL device: ") +
+            e.what() + ")";
+  }
+  return text;
+}
+
+}  // namespace
+
 int main(int argc, char** argv) {
   using namespace probebake;
-  CLI::App app{"probebaked: image-based lighting baker"};
+  CLI::App app{"image-based lighting baker: in-process bakes and checks, and the daemon",
+               "probebaked"};
+  app.footer(contract::ExitCodeHelp());
+  app.set_version_flag("--version", VersionText,
+                       "Version, engine version and cache-key encoding, kernel digest, and the "
+                       "OpenCL device a bake would use");
   app.require_subcommand(1);
   const std::vector<commands::Subcommand> subcommands = {
       commands::AddBakeCommand(app),  commands::AddPreviewCommand(app),
       commands::AddCacheCommand(app), commands::AddValidateCommand(app),
       commands::AddPlanCommand(app),  daemon::AddServeCommand(app, PROBEBAKE_VERSION),
       daemon::AddHealthCommand(app)};
+  // Hidden: what the build installs (client/cli/CMakeLists.txt).
+  std::string shell;
+  CLI::App* completion_cmd =
+      app.add_subcommand("completion", "A shell completion script (bash or zsh) on stdout");
+  completion_cmd->add_option("shell", shell, "bash or zsh")
+      ->required()
+      ->check(CLI::IsMember({"bash", "zsh"}));
+  completion_cmd->group("");
+  CLI::App* man_cmd = app.add_subcommand("man", "The man page probebaked.1 on stdout");
+  man_cmd->group("");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -31,6 +77,16 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : service::kExitUsage;
   }
   try {
+    if (*completion_cmd) {
+      std::fputs(
+          (shell == "bash" ? contract::BashCompletion(app) : contract::ZshCompletion(app)).c_str(),
+          stdout);
+      return service::kExitOk;
+    }
+    if (*man_cmd) {
+      std::fputs(contract::ManPage(app, PROBEBAKE_VERSION).c_str(), stdout);
+      return service::kExitOk;
+    }
     for (const commands::Subcommand& s : subcommands)
       if (*s.command) return s.run();
   } catch (const std::exception& e) {

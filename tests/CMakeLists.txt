@@ -51,3 +51,9 @@ endif()
 # The Blender add-on in headless Blender (tests/blender/test_addon.py).
 add_subdirectory(blender)
 add_subdirectory(docker)
+
+# The shell completions and man pages the build writes from both command lines (client/cli):
+# sourced by bash (and zsh), rendered by groff and man, checked against each program's --help.
+add_test(NAME cli_docs COMMAND /usr/bin/python3 ${CMAKE_CURRENT_SOURCE_DIR}/cli_docs/check_cli_docs.py
+         ${CMAKE_BINARY_DIR})
+set_tests_properties(cli_docs PROPERTIES LABELS unit)

@@ -6,13 +6,14 @@
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <nlohmann/json.hpp>
 #include <mutex>
+#include <nlohmann/json.hpp>
 #include <set>
+#include <sstream>
 #include <thread>
 #include <vector>
-#include <sstream>
 
+#include "cli/failure.h"
 #include "contract/batch_file.h"
 #include "contract/exit_codes.h"
 #include "probebake/v1/batch.pb.h"
@@ -24,8 +25,7 @@ namespace fs = std::filesystem;
 namespace {
 
 int Usage(const std::string& what) {
-  std::fprintf(stderr, "probebake: error [INVALID_ARGUMENT]: %s\n", what.c_str());
-  return contract::kExitBadInput;
+  return ReportFailure(contract::kExitBadInput, "INVALID_ARGUMENT", what);
 }
 
 void Emit(bool json, const nlohmann::json& e) {
@@ -49,9 +49,7 @@ int RunBatch(const CommonOptions& common, const std::string& batch_path, const B
   std::error_code ec;
   fs::create_directories(out, ec);
   if (ec) {
-    std::fprintf(stderr, "probebake: error [io]: %s: cannot create: %s\n", out.c_str(),
-                 ec.message().c_str());
-    return contract::kExitIo;
+    return ReportFailure(contract::kExitIo, "io", out + ": cannot create: " + ec.message());
   }
 
   // Probes bake `jobs` at a time, each on its own channel and session (behind a balancer, on
@@ -111,6 +109,7 @@ int RunBatch(const CommonOptions& common, const std::string& batch_path, const B
 
   nlohmann::json probes = nlohmann::json::array();
   int ok = 0, failed = 0, first_failure = contract::kExitOk;
+  std::string first_status;
   for (std::size_t i = 0; i < count; ++i) {
     const contract::BatchProbeEntry& p = batch.probes[i];
     nlohmann::json r = {{"name", p.name}, {"file", p.file}};
@@ -126,7 +125,10 @@ int RunBatch(const CommonOptions& common, const std::string& batch_path, const B
       r["manifest"] = p.name + "/manifest.json";
     } else {
       ++failed;
-      if (first_failure == contract::kExitOk) first_failure = o.exit_code;
+      if (first_failure == contract::kExitOk) {
+        first_failure = o.exit_code;
+        first_status = o.code_name;
+      }
       r["status"] = "failed";
       r["error"] = {{"code", o.code_name}, {"message", o.message}, {"exit_code", o.exit_code}};
     }
@@ -146,18 +148,20 @@ int RunBatch(const CommonOptions& common, const std::string& batch_path, const B
     std::ofstream f(tmp_path);
     f << report.dump(2) << "\n";
     if (!f.flush()) {
-      std::fprintf(stderr, "probebake: error [io]: %s: cannot write\n", tmp_path.string().c_str());
-      return contract::kExitIo;
+      return ReportFailure(contract::kExitIo, "io", tmp_path.string() + ": cannot write");
     }
   }
   fs::rename(tmp_path, final_path, ec);
   if (ec) {
-    std::fprintf(stderr, "probebake: error [io]: %s: %s\n", final_path.string().c_str(),
-                 ec.message().c_str());
-    return contract::kExitIo;
+    return ReportFailure(contract::kExitIo, "io", final_path.string() + ": " + ec.message());
   }
   int rc = failed == 0 ? contract::kExitOk : ok == 0 ? first_failure : contract::kExitPartialBatch;
   if (interrupt.interrupted()) rc = contract::kExitCancelled;
+  if (rc != contract::kExitOk && !interrupt.interrupted()) {
+    RecordFailure(rc, rc == contract::kExitPartialBatch ? "partial_batch" : first_status,
+                  std::to_string(failed) + " of " + std::to_string(count) +
+                      " probes failed (report: " + final_path.string() + ")");
+  }
   Emit(common.json, {{"event", "batch_done"},
                      {"succeeded", ok},
                      {"failed", failed},

@@ -4,25 +4,30 @@
 #include <google/protobuf/io/zero_copy_stream_impl_lite.h>
 #include <google/protobuf/util/json_util.h>
 
+#include <algorithm>
 #include <chrono>
 #include <cstdio>
 #include <filesystem>
 #include <fstream>
-#include <algorithm>
+#include <nlohmann/json.hpp>
 #include <optional>
 #include <sstream>
 #include <thread>
 
-#include <nlohmann/json.hpp>
-
 #include "cli/blobs.h"
 #include "cli/connection.h"
 #include "cli/events.h"
+#include "cli/failure.h"
 #include "contract/exit_codes.h"
-#include "contract/spec_json.h"
-#include "contract/output_folder.h"
 #include "contract/face_files.h"
+#include "contract/output_folder.h"
+#include "contract/presets.h"
+#include "contract/spec_json.h"
 #include "probebake/v1/service.grpc.pb.h"
+
+#ifndef PROBEBAKE_VERSION
+#define PROBEBAKE_VERSION "0.0.0"
+#endif
 
 namespace probebake::cli {
 
@@ -43,9 +48,8 @@ class StatusError : public std::runtime_error {
 
 
 int Report(const grpc::Status& status) {
-  std::fprintf(stderr, "probebake: error [%s]: %s\n",
-               std::string(contract::StatusCodeName(status.error_code())).c_str(), status.error_message().c_str());
-  return contract::ExitCodeForStatus(status.error_code());
+  return ReportFailure(contract::ExitCodeForStatus(status.error_code()),
+                       contract::StatusCodeName(status.error_code()), status.error_message());
 }
 
 std::string ReadText(const std::string& path) {
@@ -123,8 +127,7 @@ WriteResult WriteOutputs(v1::ProbeBake::Stub& stub, const v1::Done& done, const 
 
 int ReportWrite(const WriteResult& w) {
   if (!w.io_error.empty()) {
-    std::fprintf(stderr, "probebake: error [io]: %s\n", w.io_error.c_str());
-    return contract::kExitIo;
+    return ReportFailure(contract::kExitIo, "io", w.io_error);
   }
   if (!w.status.ok()) return Report(w.status);
   return w.exit_code;
@@ -196,6 +199,7 @@ int CancelAfterInterrupt(v1::ProbeBake::Stub& stub, const StreamResult& r) {
   } else {
     std::fprintf(stderr, "probebake: interrupted\n");
   }
+  RecordFailure(contract::kExitCancelled, "CANCELLED", "interrupted");
   return contract::kExitCancelled;
 }
 
@@ -310,7 +314,16 @@ constexpr int kRefusedAttempts = 10;
 
 int RunBake(const CommonOptions& common, const BakeOptions& options, InterruptWatcher& interrupt) {
   v1::BakeSpec spec;
-  if (grpc::Status s = ParseSpec(options.spec, &spec); !s.ok()) return Report(s);
+  if (!options.spec.empty()) {
+    if (grpc::Status s = ParseSpec(options.spec, &spec); !s.ok()) return Report(s);
+  } else {
+    try {
+      spec =
+          contract::PresetSpec(options.preset.empty() ? contract::kDefaultPreset : options.preset);
+    } catch (const contract::BadInputError& e) {
+      return Report(grpc::Status(grpc::StatusCode::INVALID_ARGUMENT, e.what()));
+    }
+  }
   const BakeOutcome outcome = BakeWithSpec(common, options, spec, interrupt);
   if (outcome.exit_code == contract::kExitOk && !common.json) {
     std::printf("%s/manifest.json\n", fs::absolute(options.out).lexically_normal().string().c_str());
@@ -329,10 +342,9 @@ BakeOutcome BakeWithSpec(const CommonOptions& common, const BakeOptions& options
   try {
     contract::CheckOutputFolder(options.out);
   } catch (const contract::OutputFolderError& e) {
-    std::fprintf(stderr, "probebake: error [io]: %s\n", e.what());
     outcome.code_name = "io";
     outcome.message = e.what();
-    outcome.exit_code = contract::kExitIo;
+    outcome.exit_code = ReportFailure(contract::kExitIo, "io", e.what());
     return outcome;
   }
   // A probe that is missing, unreadable or an incomplete folder of faces is bad input.
@@ -422,6 +434,7 @@ BakeOutcome BakeWithSpec(const CommonOptions& common, const BakeOptions& options
       std::this_thread::sleep_for(std::chrono::milliseconds(20));
     if (interrupt.interrupted()) {
       std::fprintf(stderr, "probebake: interrupted\n");
+      RecordFailure(contract::kExitCancelled, "CANCELLED", "interrupted");
       outcome.code_name = "CANCELLED";
       outcome.message = "interrupted";
       outcome.exit_code = contract::kExitCancelled;
@@ -435,17 +448,13 @@ int RunFetch(const CommonOptions& common, const std::string& job_id, const std::
   try {
     contract::CheckOutputFolder(out);
   } catch (const contract::OutputFolderError& e) {
-    std::fprintf(stderr, "probebake: error [io]: %s\n", e.what());
-    return contract::kExitIo;
+    return ReportFailure(contract::kExitIo, "io", e.what());
   }
   std::shared_ptr<grpc::Channel> channel;
   try {
     channel = Connect(ResolveServer(common.server, common.credentials), false);
   } catch (const ConnectError& e) {
-    const grpc::StatusCode code = ConnectErrorCode(e);
-    std::fprintf(stderr, "probebake: error [%s]: %s\n",
-                 std::string(contract::StatusCodeName(code)).c_str(), e.what());
-    return contract::ExitCodeForStatus(code);
+    return Report(grpc::Status(ConnectErrorCode(e), e.what()));
   }
   auto stub = v1::ProbeBake::NewStub(channel);
   EventPrinter printer(EventPrinter::ChooseMode(common.json, common.quiet));
@@ -455,6 +464,7 @@ int RunFetch(const CommonOptions& common, const std::string& job_id, const std::
   ReattachIfLost(*stub, r, printer, std::nullopt, interrupt);
   if (interrupt.interrupted()) {
     std::fprintf(stderr, "probebake: interrupted (the job keeps running)\n");
+    RecordFailure(contract::kExitCancelled, "CANCELLED", "interrupted (the job keeps running)");
     return contract::kExitCancelled;
   }
   const BakeOutcome outcome = Finish(*stub, r, out);
@@ -472,10 +482,7 @@ int Unary(const CommonOptions& common, Call&& call) {
   try {
     channel = Connect(ResolveServer(common.server, common.credentials), false);
   } catch (const ConnectError& e) {
-    const grpc::StatusCode code = ConnectErrorCode(e);
-    std::fprintf(stderr, "probebake: error [%s]: %s\n",
-                 std::string(contract::StatusCodeName(code)).c_str(), e.what());
-    return contract::ExitCodeForStatus(code);
+    return Report(grpc::Status(ConnectErrorCode(e), e.what()));
   }
   auto stub = v1::ProbeBake::NewStub(channel);
   grpc::ClientContext context;
@@ -550,6 +557,44 @@ int RunCancel(const CommonOptions& common, const std::string& job_id) {
     }
     return static_cast<int>(contract::kExitOk);
   });
+}
+
+int RunPresets(const std::string& name) {
+  if (!name.empty()) {
+    const contract::PresetText* p = contract::FindPreset(name);
+    if (!p) return ReportFailure(contract::kExitUsage, "usage", "unknown preset " + name);
+    std::fwrite(p->json.data(), 1, p->json.size(), stdout);
+    return contract::kExitOk;
+  }
+  for (const contract::Preset& p : contract::Presets()) {
+    std::printf("%-10.*s %.*s%s\n", static_cast<int>(p.name.size()), p.name.data(),
+                static_cast<int>(p.description.size()), p.description.data(),
+                p.name == contract::kDefaultPreset ? " (without --spec or --preset)" : "");
+  }
+  return contract::kExitOk;
+}
+
+std::string VersionText(const CommonOptions& common) {
+  std::string text = std::string("probebake ") + PROBEBAKE_VERSION + " (protocol " +
+                     v1::ProbeBake::service_full_name() + ")\n";
+  try {
+    ServerTarget target = ResolveServer(common.server, common.credentials);
+    target.local = false;  // ask, never start a daemon
+    const std::string address = target.address;
+    auto stub = v1::ProbeBake::NewStub(Connect(target, false));
+    grpc::ClientContext context;
+    context.set_deadline(std::chrono::system_clock::now() + std::chrono::seconds(10));
+    v1::ServerInfoResponse info;
+    const grpc::Status s = stub->ServerInfo(&context, v1::ServerInfoRequest(), &info);
+    if (!s.ok()) return text + "server " + address + ": " + s.error_message();
+    text += "server " + address + ": probebaked " + info.version() + "\n";
+    text += "  engine         " + info.engine_version() + "\n";
+    text += "  kernel digest  " + info.kernel_digest() + "\n";
+    text += "  device         " + info.device();
+  } catch (const ConnectError& e) {
+    text += std::string("server: none answered (") + e.what() + ")";
+  }
+  return text;
 }
 
 int RunInfo(const CommonOptions& common) {

@@ -19,7 +19,8 @@ struct CommonOptions {
 
 struct BakeOptions {
   std::string probe;
-  std::string spec;
+  std::string spec;    // a spec file, or
+  std::string preset;  // a built-in spec (contract/presets.h); neither: the "default" preset
   std::string out;
   double timeout_seconds = 0;  // 0 = no deadline
   bool no_cache = false;       // bake even if cached, store nothing (BakeRequest.skip_cache)
@@ -48,6 +49,12 @@ int RunFetch(const CommonOptions& common, const std::string& job_id, const std::
 int RunStatus(const CommonOptions& common, const std::string& job_id);
 int RunCancel(const CommonOptions& common, const std::string& job_id);
 int RunInfo(const CommonOptions& common);
+// `probebake presets`: the presets with what each is for, or (`name` given) that preset's JSON.
+int RunPresets(const std::string& name);
+// `probebake --version`: this program's version and protocol; the server's version, engine,
+// kernel digest and device when one answers at the address a command would use (no daemon is
+// started for it), else why not.
+std::string VersionText(const CommonOptions& common);
 // Checks a spec (and a probe, if given) locally with the validator the server uses.
 int RunValidate(const CommonOptions& common, const std::string& probe, const std::string& spec);
 

@@ -1,6 +1,7 @@
 #include "cli/connection.h"
 
 #include <fcntl.h>
+#include <grpcpp/support/client_interceptor.h>
 #include <signal.h>
 #include <sys/stat.h>
 #include <sys/wait.h>
@@ -12,15 +13,13 @@
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
-#include <thread>
-#include <vector>
-
-#include <grpcpp/support/client_interceptor.h>
-
 #include <fstream>
 #include <iterator>
 #include <nlohmann/json.hpp>
+#include <thread>
+#include <vector>
 
+#include "cli/failure.h"
 #include "contract/exit_codes.h"
 #include "contract/protocol.h"
 #include "contract/sha256.h"
@@ -254,8 +253,7 @@ int ExecDaemon(const std::vector<std::string>& args) {
   try {
     binary = FindDaemonBinary();
   } catch (const ConnectError& e) {
-    std::fprintf(stderr, "probebake: error: %s\n", e.what());
-    return contract::kExitInternal;
+    return ReportFailure(contract::kExitInternal, "INTERNAL", e.what());
   }
   std::vector<std::string> all = {binary};
   all.insert(all.end(), args.begin(), args.end());
@@ -267,9 +265,8 @@ int ExecDaemon(const std::vector<std::string>& args) {
   sigemptyset(&none);
   ::pthread_sigmask(SIG_SETMASK, &none, nullptr);
   ::execv(binary.c_str(), argv.data());
-  std::fprintf(stderr, "probebake: error: cannot run %s: %s\n", binary.c_str(),
-               std::strerror(errno));
-  return contract::kExitInternal;
+  return ReportFailure(contract::kExitInternal, "INTERNAL",
+                       "cannot run " + binary + ": " + std::strerror(errno));
 }
 
 std::shared_ptr<grpc::Channel> Connect(const ServerTarget& target, bool verbose) {

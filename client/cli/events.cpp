@@ -3,6 +3,8 @@
 #include <google/protobuf/util/json_util.h>
 #include <unistd.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 
@@ -23,6 +25,21 @@ std::string ToJsonLine(const google::protobuf::Message& message) {
   options.always_print_primitive_fields = true;
   (void)google::protobuf::util::MessageToJsonString(message, &out, options);
   return out;
+}
+
+std::string EtaText(double elapsed_seconds, double start_total, double total) {
+  const double done = total - start_total;
+  if (elapsed_seconds < kEtaMinSeconds || done < kEtaMinFraction || total >= 1.0) return "";
+  const long left = std::lround(elapsed_seconds * (1.0 - total) / done);
+  char buf[32];
+  if (left < 60) {
+    std::snprintf(buf, sizeof buf, "ETA %lds", left);
+  } else if (left < 3600) {
+    std::snprintf(buf, sizeof buf, "ETA %ldm%02lds", left / 60, left % 60);
+  } else {
+    std::snprintf(buf, sizeof buf, "ETA %ldh%02ldm", left / 3600, (left % 3600) / 60);
+  }
+  return buf;
 }
 
 void EventPrinter::Print(const v1::BakeEvent& e) {
@@ -61,7 +78,14 @@ void EventPrinter::Print(const v1::BakeEvent& e) {
       } else if (e.has_progress()) {
         const auto& p = e.progress();
         const double total =
-            p.stage_count() > 0 ? ((p.stage_index() - 1) + p.fraction()) / p.stage_count() : 0.0;
+            p.stage_count() > 0
+                ? std::clamp(((p.stage_index() - 1) + p.fraction()) / p.stage_count(), 0.0, 1.0)
+                : 0.0;
+        const auto now = std::chrono::steady_clock::now();
+        if (!progress_start_) {
+          progress_start_ = now;
+          start_total_ = total;
+        }
         constexpr int kWidth = 30;
         const int filled = static_cast<int>(total * kWidth + 0.5);
         text = "[" + std::string(filled, '#') + std::string(kWidth - filled, '-') + "] ";
@@ -70,6 +94,9 @@ void EventPrinter::Print(const v1::BakeEvent& e) {
         text += pct;
         text += " stage " + std::to_string(p.stage_index()) + "/" +
                 std::to_string(p.stage_count()) + " " + p.stage();
+        const std::string eta = EtaText(
+            std::chrono::duration<double>(now - *progress_start_).count(), start_total_, total);
+        if (!eta.empty()) text += " " + eta;
       } else if (e.has_done()) {
         char buf[64];
         std::snprintf(buf, sizeof buf, "done in %.2f s", e.elapsed_seconds());

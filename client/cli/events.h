@@ -4,6 +4,7 @@
 
 #include <grpcpp/grpcpp.h>
 
+#include <chrono>
 #include <cstdint>
 #include <optional>
 #include <string>
@@ -27,7 +28,19 @@ class EventPrinter {
   Mode mode_;
   bool bar_open_ = false;
   int last_stage_ = -1;
+  // When the first progress event arrived and how far the job was then (the ETA's rate is
+  // measured from there).
+  std::optional<std::chrono::steady_clock::time_point> progress_start_;
+  double start_total_ = 0.0;
 };
+
+// The bar's estimate of the time left, "ETA 1m05s": the job went from `start_total` to `total`
+// (fractions of the whole job) in `elapsed_seconds`, and the rest is assumed to go at that rate.
+// "" while that says little: under kEtaMinSeconds elapsed or kEtaMinFraction of the job done in
+// them, or nothing left.
+inline constexpr double kEtaMinSeconds = 2.0;
+inline constexpr double kEtaMinFraction = 0.05;
+std::string EtaText(double elapsed_seconds, double start_total, double total);
 
 // A message as one line of JSON (proto field names, default values printed).
 std::string ToJsonLine(const google::protobuf::Message& message);

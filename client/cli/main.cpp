@@ -1,27 +1,62 @@
 // probebake: the thin client of probebaked (README, "probebake"). Subcommands bake, status,
-// cancel, fetch, info, validate; exit codes in cli/exit_codes.h.
+// cancel, fetch, info, validate, plan, presets; exit codes in contract/exit_codes.h.
 #include <CLI/CLI.hpp>
+#include <cstdio>
+#include <cstring>
 
-#include "cli/preview.h"
 #include "cli/batch.h"
 #include "cli/commands.h"
-#include "contract/exit_codes.h"
+#include "cli/failure.h"
 #include "cli/interrupt.h"
+#include "cli/preview.h"
+#include "contract/command_docs.h"
+#include "contract/exit_codes.h"
+#include "contract/presets.h"
+
+#ifndef PROBEBAKE_VERSION
+#define PROBEBAKE_VERSION "0.0.0"
+#endif
+
+namespace {
+
+// The whole run of a command line; main() adds the --json exit event.
+int Run(int argc, char** argv, probebake::cli::InterruptWatcher& interrupt, bool& json_mode);
+
+}  // namespace
 
 int main(int argc, char** argv) {
-  using namespace probebake::cli;
   // First, before gRPC starts threads: SIGINT / SIGTERM go to the watcher thread only.
-  InterruptWatcher interrupt;
+  probebake::cli::InterruptWatcher interrupt;
+  // A command line that does not parse cannot say whether it asked for --json: the word decides.
+  bool json = false;
+  for (int i = 1; i < argc; ++i) json = json || std::strcmp(argv[i], "--json") == 0;
+  const int rc = Run(argc, argv, interrupt, json);
+  if (json && rc != probebake::contract::kExitOk) {
+    std::printf("%s\n", probebake::cli::ExitEventLine(rc).c_str());
+    std::fflush(stdout);
+  }
+  return rc;
+}
+
+namespace {
+
+int Run(int argc, char** argv, probebake::cli::InterruptWatcher& interrupt, bool& json_mode) {
+  using namespace probebake::cli;
+  using probebake::cli::ReportFailure;
 
   CLI::App app{
-      "probebake: bake image-based lighting through probebaked.\n"
+      "bake image-based lighting through probebaked.\n"
       "Server: --server ADDR, else $PROBEBAKE_SERVER, else a per-user local daemon (started if\n"
-      "needed). Exit codes: 0 ok, 1 internal, 2 usage, 3 bad input, 4 unavailable, 5 cancelled or\n"
-      "deadline, 6 resource exhausted (queue full, limits), 7 local I/O, 8 a batch\n"
-      "in which some probes failed."};
+      "needed).",
+      "probebake"};
+  app.footer(probebake::contract::ExitCodeHelp());
   app.require_subcommand(1);
 
   CommonOptions common;
+  app.set_version_flag(
+      "--version", [&common] { return VersionText(common); },
+      "This program's version and protocol, and the version, engine, kernel "
+      "digest and device of the server if one answers (none is started)");
   const auto add_common = [&common](CLI::App* cmd, bool json = true) {
     cmd->add_option("--server", common.server, "HOST:PORT or unix:PATH of probebaked");
     cmd->add_option("--token", common.credentials.token,
@@ -40,7 +75,12 @@ int main(int argc, char** argv) {
   CLI::App* bake_cmd = app.add_subcommand("bake", "Bake a probe through the server");
   // PROBE and --spec are required unless --batch names them (checked after parsing).
   bake_cmd->add_option("probe", bake.probe, "Probe file (EXR/HDR), or a folder of six faces");
-  bake_cmd->add_option("--spec", bake.spec, "Job spec (JSON)");
+  bake_cmd->add_option("--spec", bake.spec,
+                       "Job spec (JSON); without --spec or --preset the \"default\" preset");
+  std::vector<std::string> preset_names;
+  for (const auto& p : probebake::contract::Presets()) preset_names.emplace_back(p.name);
+  bake_cmd->add_option("--preset", bake.preset, "A built-in spec (probebake presets lists them)")
+      ->check(CLI::IsMember(preset_names));
   std::string batch_file;  // cli/batch.h
   bake_cmd->add_option("--batch", batch_file,
                        "Batch file (JSON): one spec, many probes; DIR/<name>/ and DIR/batch.json");
@@ -107,28 +147,62 @@ int main(int argc, char** argv) {
   plan_cmd->add_option("--probe", plan_probe, "Probe file or folder (for its face size)");
   plan_cmd->add_flag("--json", common.json, "The plan as JSON on stdout");
 
+  std::string preset_name;
+  CLI::App* presets_cmd = app.add_subcommand(
+      "presets", "List the built-in specs for --preset, or print one (JSON, to edit as a --spec)");
+  presets_cmd->add_option("name", preset_name, "A preset to print")
+      ->check(CLI::IsMember(preset_names));
+
+  // Hidden: what the build installs (share/bash-completion, share/zsh/site-functions, man1).
+  std::string shell;
+  CLI::App* completion_cmd =
+      app.add_subcommand("completion", "A shell completion script (bash or zsh) on stdout");
+  completion_cmd->add_option("shell", shell, "bash or zsh")
+      ->required()
+      ->check(CLI::IsMember({"bash", "zsh"}));
+  completion_cmd->group("");
+  CLI::App* man_cmd = app.add_subcommand("man", "The man page probebake.1 on stdout");
+  man_cmd->group("");
+
+  const auto usage = [](const std::string& message) {
+    return ReportFailure(probebake::contract::kExitUsage, "usage", message);
+  };
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int rc = app.exit(e);
-    return rc == 0 ? 0 : probebake::contract::kExitUsage;
+    if (rc == 0) return 0;
+    RecordFailure(probebake::contract::kExitUsage, "usage", e.what());
+    return probebake::contract::kExitUsage;
   }
+  json_mode = common.json;
   try {
+    if (*completion_cmd) {
+      const std::string text = shell == "bash" ? probebake::contract::BashCompletion(app)
+                                               : probebake::contract::ZshCompletion(app);
+      std::fputs(text.c_str(), stdout);
+      return probebake::contract::kExitOk;
+    }
+    if (*man_cmd) {
+      std::fputs(probebake::contract::ManPage(app, PROBEBAKE_VERSION).c_str(), stdout);
+      return probebake::contract::kExitOk;
+    }
+    if (*presets_cmd) return RunPresets(preset_name);
     if (*bake_cmd && !batch_file.empty()) {
-      if (!bake.probe.empty() || !bake.spec.empty()) {
-        std::fprintf(stderr, "probebake bake: --batch names the probes and the spec; give neither "
-                             "PROBE nor --spec with it\n");
-        return probebake::contract::kExitUsage;
+      if (!bake.probe.empty() || !bake.spec.empty() || !bake.preset.empty()) {
+        return usage(
+            "bake: --batch names the probes and the spec; give neither PROBE "
+            "nor --spec nor --preset with it");
       }
       return RunBatch(common, batch_file, bake, batch_jobs, interrupt);
     }
-    if (*bake_cmd && batch_jobs != 1) {
-      std::fprintf(stderr, "probebake bake: --jobs is for --batch (one probe bakes as one job)\n");
-      return probebake::contract::kExitUsage;
-    }
-    if (*bake_cmd && (bake.probe.empty() || bake.spec.empty())) {
-      std::fprintf(stderr, "probebake bake: PROBE and --spec are required (or --batch)\n");
-      return probebake::contract::kExitUsage;
+    if (*bake_cmd && batch_jobs != 1)
+      return usage("bake: --jobs is for --batch (one probe bakes as one job)");
+    if (*bake_cmd && bake.probe.empty()) return usage("bake: PROBE is required (or --batch)");
+    if (*bake_cmd && !bake.spec.empty() && !bake.preset.empty()) {
+      return usage(
+          "bake: give --spec or --preset, not both (probebake presets NAME "
+          "prints a preset to edit into a spec)");
     }
     if (*plan_cmd) return RunPlan(common, plan_spec, plan_probe);
     if (*bake_cmd) return RunBake(common, bake, interrupt);
@@ -139,8 +213,10 @@ int main(int argc, char** argv) {
     if (*info_cmd) return RunInfo(common);
     if (*validate_cmd) return RunValidate(common, validate_probe, validate_spec);
   } catch (const std::exception& e) {
-    std::fprintf(stderr, "probebake: internal error: %s\n", e.what());
-    return probebake::contract::kExitInternal;
+    return ReportFailure(probebake::contract::kExitInternal, "INTERNAL",
+                         std::string("internal error: ") + e.what());
   }
   return probebake::contract::kExitUsage;
 }
+
+}  // namespace

@@ -13,6 +13,7 @@
 #include <fstream>
 #include <sstream>
 
+#include "cli/failure.h"
 #include "contract/exit_codes.h"
 #include "contract/preview_spec.h"
 #include "probebake/v1/spec.pb.h"
@@ -25,8 +26,7 @@ int RunPreview(const CommonOptions& common, const BakeOptions& options,
   try {
     spec = contract::PreviewSpec(options.spec);
   } catch (const contract::BadInputError& e) {
-    std::fprintf(stderr, "probebake: error [INVALID_ARGUMENT]: %s\n", e.what());
-    return contract::kExitBadInput;
+    return ReportFailure(contract::kExitBadInput, "INVALID_ARGUMENT", e.what());
   }
   const BakeOutcome outcome = BakeWithSpec(common, options, spec, interrupt);
   if (outcome.exit_code == contract::kExitOk && !common.json) {

@@ -1,6 +1,50 @@
 #include "contract/exit_codes.h"
 
+#include <string>
+
 namespace probebake::contract {
+
+namespace {
+
+constexpr ExitCodeRow kTable[] = {
+    {kExitOk, "ok", "every requested output was written", "OK"},
+    {kExitInternal, "internal", "internal error (a bug, or the OpenCL device or the server failed)",
+     "INTERNAL, UNKNOWN, DATA_LOSS, ..."},
+    {kExitUsage, "usage", "the command line itself is wrong", ""},
+    {kExitBadInput, "bad_input",
+     "the spec or the probe is invalid or cannot be read (the message names the field or file), "
+     "or an unknown job",
+     "INVALID_ARGUMENT, FAILED_PRECONDITION, NOT_FOUND"},
+    {kExitUnavailable, "unavailable", "no server could be reached, or it is shutting down (retry)",
+     "UNAVAILABLE"},
+    {kExitCancelled, "cancelled", "cancelled, interrupted, or past its deadline",
+     "CANCELLED, DEADLINE_EXCEEDED"},
+    {kExitExhausted, "exhausted", "over a limit, or the server's queue is full (retry later)",
+     "RESOURCE_EXHAUSTED"},
+    {kExitIo, "io", "the outputs could not be written", ""},
+    {kExitPartialBatch, "partial_batch",
+     "a batch (bake --batch) in which some probes failed and some succeeded", ""},
+    {kExitUnauthenticated, "unauthenticated",
+     "the server refused the credentials (no token, an unknown token, no client certificate)",
+     "UNAUTHENTICATED, PERMISSION_DENIED"},
+};
+
+}  // namespace
+
+std::span<const ExitCodeRow> ExitCodeTable() { return kTable; }
+
+std::string_view ExitCodeName(int code) {
+  for (const ExitCodeRow& r : kTable)
+    if (static_cast<int>(r.code) == code) return r.name;
+  return "internal";
+}
+
+std::string ExitCodeHelp() {
+  std::string s = "Exit codes:\n";
+  for (const ExitCodeRow& r : kTable)
+    s += "  " + std::to_string(static_cast<int>(r.code)) + "  " + std::string(r.meaning) + "\n";
+  return s;
+}
 
 std::string_view StatusCodeName(grpc::StatusCode code) {
   switch (code) {

@@ -4,6 +4,8 @@
 
 #include <grpcpp/support/status.h>
 
+#include <span>
+#include <string>
 #include <string_view>
 
 namespace probebake::contract {
@@ -22,6 +24,26 @@ enum ExitCode : int {
   kExitUnauthenticated = 9,  // the server refused the credentials (UNAUTHENTICATED,
                              // PERMISSION_DENIED)
 };
+
+// One row of the exit-code table: the code, its name (what `--json` failure events carry,
+// client/cli/README.md), what it means and the gRPC statuses it stands for ("" for none).
+struct ExitCodeRow {
+  ExitCode code;
+  std::string_view name;
+  std::string_view meaning;
+  std::string_view statuses;
+};
+
+// Every exit code, in order: the one table the README's, the `--help` texts' and the man pages'
+// lists are made from.
+std::span<const ExitCodeRow> ExitCodeTable();
+
+// The name of `code` ("bad_input"), "internal" for a code not in the table.
+std::string_view ExitCodeName(int code);
+
+// The table as the `--help` epilogue of both command lines prints it: "Exit codes:" and one
+// indented line per code.
+std::string ExitCodeHelp();
 
 // The exit code a failed call with `code` ends a command with.
 inline ExitCode ExitCodeForStatus(grpc::StatusCode code) {

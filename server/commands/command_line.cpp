@@ -3,6 +3,8 @@
 #include <CLI/CLI.hpp>
 #include <cstdio>
 #include <memory>
+#include <string>
+#include <vector>
 
 #include "commands/bake_command.h"
 #include "commands/batch_command.h"
@@ -10,6 +12,7 @@
 #include "commands/plan_command.h"
 #include "commands/preview_command.h"
 #include "commands/validate_command.h"
+#include "contract/presets.h"
 #include "engine/base/errors.h"
 #include "service/exit_codes.h"
 
@@ -58,26 +61,46 @@ Subcommand AddBakeCommand(CLI::App& app) {
   CLI::App* cmd = app.add_subcommand("bake", "Bake one probe in-process (no network)");
   // PROBE and --spec are required unless --batch names them all (checked after parsing).
   cmd->add_option("probe", o.probe, "Probe file (EXR/HDR), or a folder of six faces");
-  cmd->add_option("--spec", o.spec, "Job spec (JSON)");
+  cmd->add_option("--spec", o.spec,
+                  "Job spec (JSON); without --spec or --preset the \"default\" preset");
+  auto preset = std::make_shared<std::string>();
+  std::vector<std::string> preset_names;
+  for (const contract::Preset& p : contract::Presets()) preset_names.emplace_back(p.name);
+  cmd->add_option("--preset", *preset,
+                  "A built-in spec: " + contract::PresetNames() + " (probebake presets)")
+      ->check(CLI::IsMember(preset_names));
   cmd->add_option("--batch", b.batch, "Batch file (JSON): one spec, many probes");
   cmd->add_flag("--json", b.json, "With --batch: JSON-lines events on stdout");
   AddBakeOptions(cmd, o);
-  return {cmd, [options, batch] {
+  return {cmd, [options, batch, preset] {
             if (!batch->batch.empty()) {
-              if (!options->probe.empty() || !options->spec.empty()) {
+              if (!options->probe.empty() || !options->spec.empty() || !preset->empty()) {
                 std::fprintf(stderr,
                              "probebaked bake: --batch names the probes and the spec; give "
-                             "neither PROBE nor --spec with it\n");
+                             "neither PROBE nor --spec nor --preset with it\n");
                 return int{service::kExitUsage};
               }
               batch->bake = *options;
               return RunBatchCommand(*batch);
             }
-            if (options->probe.empty() || options->spec.empty()) {
-              std::fprintf(stderr, "probebaked bake: PROBE and --spec are required (or --batch)\n");
+            if (options->probe.empty()) {
+              std::fprintf(stderr, "probebaked bake: PROBE is required (or --batch)\n");
               return int{service::kExitUsage};
             }
-            return RunBakeCommand(*options);
+            if (!options->spec.empty() && !preset->empty()) {
+              std::fprintf(stderr, "probebaked bake: give --spec or --preset, not both\n");
+              return int{service::kExitUsage};
+            }
+            if (!options->spec.empty()) return RunBakeCommand(*options);
+            // A preset (or the default one) is a spec like a file's (its name in errors).
+            v1::BakeSpec spec;
+            try {
+              spec = contract::PresetSpec(preset->empty() ? contract::kDefaultPreset : *preset);
+            } catch (const contract::BadInputError& e) {
+              std::fprintf(stderr, "probebaked: error [INVALID_ARGUMENT]: %s\n", e.what());
+              return int{service::kExitBadInput};
+            }
+            return RunBakeCommand(*options, &spec);
           }};
 }
 

@@ -31,6 +31,7 @@ target_link_libraries(probebake_integration_tests PRIVATE probebake_proto probeb
 target_compile_definitions(probebake_integration_tests PRIVATE
   PROBEBAKED_BIN="$<TARGET_FILE:probebaked>"
   PROBEBAKE_BIN="$<TARGET_FILE:probebake>"
+  PROBEBAKE_VERSION_TEXT="${PROJECT_VERSION}"
   PROBEBAKE_TEST_DATA="${PROJECT_SOURCE_DIR}/tests/data")
 add_dependencies(probebake_integration_tests probebaked probebake probebake_cache_writer)
 # The result cache's own checks read the cache folder in-process (the crash test re-opens it the

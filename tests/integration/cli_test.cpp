@@ -416,5 +416,161 @@ TEST_F(CliTest, RetriesAndJobsFlagsAreChecked) {
   EXPECT_EQ(r.exit_code, 2) << r.err;
 }
 
+// With --json every failure ends with one exit event on stdout, {"exit": {"code", "name",
+// "status", "message"}} (client/cli/README.md, "--json"): the command line, an invalid spec, a
+// probe the server refuses, no server, an output folder that is not ours, a deadline. A success
+// ends with the Done event and no exit event.
+TEST_F(CliTest, JsonFailuresEndWithAnExitEvent) {
+  Daemon d({"127.0.0.1:0"});
+  const std::string server = d.addresses()[0];
+  const auto expect_exit = [](const ProcessResult& r, int code, const std::string& name,
+                              const std::string& in_message) {
+    EXPECT_EQ(r.exit_code, code) << r.err;
+    const std::vector<json> events = JsonLines(r.out);
+    ASSERT_FALSE(events.empty()) << r.out;
+    const json& e = events.back();
+    ASSERT_TRUE(e.contains("exit")) << e.dump();
+    EXPECT_EQ(e["exit"].at("code"), code);
+    EXPECT_EQ(e["exit"].at("name"), name);
+    EXPECT_NE(e["exit"].at("message").get<std::string>().find(in_message), std::string::npos)
+        << e.dump();
+    EXPECT_EQ(std::count_if(events.begin(), events.end(),
+                            [](const json& x) { return x.contains("exit"); }),
+              1);
+  };
+  WriteFile(work_ / "bad.json", R"({"irradiance": {"size": 5000}})");
+  expect_exit(Cli({"bake", work_ / "probe.exr", "--spec", work_ / "bad.json", "--out", work_ / "o",
+                   "--server", server, "--json"}),
+              3, "bad_input", "irradiance.size");
+  WriteFile(work_ / "junk.exr", "junk");
+  expect_exit(Cli({"bake", work_ / "junk.exr", "--spec", work_ / "small.json", "--out", work_ / "o",
+                   "--server", server, "--json"}),
+              3, "bad_input", "");
+  expect_exit(Cli({"bake", work_ / "probe.exr", "--spec", work_ / "small.json", "--out",
+                   work_ / "o", "--server", "unix:" + (work_ / "nobody.sock"), "--json"}),
+              4, "unavailable", "nobody.sock");
+  // The command line: after parsing, and a flag CLI11 does not know.
+  expect_exit(Cli({"bake", work_ / "probe.exr", "--spec", work_ / "small.json", "--preset", "web",
+                   "--out", work_ / "o", "--json"}),
+              2, "usage", "not both");
+  expect_exit(Cli({"bake", work_ / "probe.exr", "--out", work_ / "o", "--json", "--no-such-flag"}),
+              2, "usage", "no-such-flag");
+  fs::create_directories(work_ / "taken");
+  WriteFile(work_ / "taken/keep.txt", "mine");
+  expect_exit(Cli({"bake", work_ / "probe.exr", "--spec", work_ / "small.json", "--out",
+                   work_ / "taken", "--server", server, "--json"}),
+              7, "io", "taken");
+  expect_exit(Cli({"bake", work_ / "probe.exr", "--spec", work_ / "slow.json", "--out", work_ / "o",
+                   "--server", server, "--json", "--timeout", "0.5"}),
+              5, "cancelled", "");
+  expect_exit(Cli({"status", "job-0123456789abcdef", "--server", server, "--json"}), 3, "bad_input",
+              "");
+  const ProcessResult ok = Cli({"bake", work_ / "probe.exr", "--spec", work_ / "small.json",
+                                "--out", work_ / "ok", "--server", server, "--json"});
+  ASSERT_EQ(ok.exit_code, 0) << ok.err;
+  EXPECT_TRUE(JsonLines(ok.out).back().contains("done"));
+  EXPECT_EQ(ok.out.find("\"exit\""), std::string::npos);
+  EXPECT_FALSE(fs::exists(work_ / "o"));
+  EXPECT_EQ(d.Stop(), 0);
+}
+
+// Without --spec a bake runs the "default" preset, whose sizes derive from the probe; --preset
+// names another (examples/presets/*.json); `presets` lists them and prints one as a spec.
+TEST_F(CliTest, DefaultChainAndPresets) {
+  Daemon d({"127.0.0.1:0"});
+  const std::string server = d.addresses()[0];
+  ProcessResult r =
+      Cli({"bake", work_ / "probe.exr", "--out", work_ / "default", "--server", server});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  json m = json::parse(ReadFile(work_ / "default/manifest.json"));
+  EXPECT_EQ(m.at("probe").at("face_size"), 16);
+  EXPECT_EQ(m.at("irradiance").at("size"), 32);
+  EXPECT_EQ(m.at("sh").at("order"), 3);
+  ASSERT_EQ(m.at("specular").at("levels").size(), 5u);
+  EXPECT_EQ(m.at("specular").at("levels")[0].at("size"), 16);  // the probe's own face size
+
+  WriteLatLongProbe(work_ / "big.exr", 256, 128);  // face size 64: the web preset's top
+  r = Cli(
+      {"bake", work_ / "big.exr", "--preset", "web", "--out", work_ / "web", "--server", server});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  m = json::parse(ReadFile(work_ / "web/manifest.json"));
+  ASSERT_EQ(m.at("specular").at("levels").size(), 4u);
+  EXPECT_TRUE(fs::exists(work_ / "web/probe.gltf"));
+
+  r = Cli({"bake", work_ / "probe.exr", "--preset", "no-such", "--out", work_ / "x"});
+  EXPECT_EQ(r.exit_code, 2);
+  EXPECT_NE(r.err.find("--preset"), std::string::npos) << r.err;
+
+  r = Cli({"presets"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  for (const char* name : {"default", "filament", "ue4", "phong", "web"})
+    EXPECT_NE(r.out.find(std::string("\n") + name + " "), std::string::npos) << name << r.out;
+  r = Cli({"presets", "filament"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(json::parse(r.out).at("specular").at("lod_mapping"), "filament");
+
+  // probebaked bake takes the same presets, in-process.
+  r = RunProcess({PROBEBAKED_BIN, "bake", work_ / "probe.exr", "--out", work_ / "local",
+                  "--no-cache", "--no-opencl", "--quiet"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_EQ(json::parse(ReadFile(work_ / "local/manifest.json")).at("specular").at("levels").size(),
+            5u);
+  r = RunProcess({PROBEBAKED_BIN, "bake", work_ / "probe.exr", "--preset", "ue4", "--spec",
+                  work_ / "small.json", "--out", work_ / "y"});
+  EXPECT_EQ(r.exit_code, 2) << r.err;
+  EXPECT_EQ(d.Stop(), 0);
+}
+
+// --version: both programs' versions; the CLI adds the server's when one answers and says so
+// when none does (it starts none); probebaked adds the engine version, the cache key's encoding,
+// the kernel digest and the device. --help lists every exit code of the table.
+TEST_F(CliTest, VersionAndExitCodesInHelp) {
+  Daemon d({"127.0.0.1:0"});
+  ProcessResult r = Cli({"--version"}, {{"PROBEBAKE_SERVER", d.addresses()[0]}});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("probebake " PROBEBAKE_VERSION_TEXT " (protocol probebake.v1.ProbeBake)"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("server " + d.addresses()[0] + ": probebaked"), std::string::npos) << r.out;
+  const ProcessResult info = Cli({"info", "--server", d.addresses()[0], "--json"});
+  ASSERT_EQ(info.exit_code, 0) << info.err;
+  const json i = json::parse(info.out);
+  EXPECT_NE(r.out.find("kernel digest  " + i.at("kernel_digest").get<std::string>()),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("engine         " + i.at("engine_version").get<std::string>()),
+            std::string::npos)
+      << r.out;
+  r = Cli({"--version"}, {{"PROBEBAKE_SERVER", "unix:" + (work_ / "nobody.sock")}});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("server: none answered"), std::string::npos) << r.out;
+  EXPECT_FALSE(fs::exists(work_ / "nobody.sock"));
+
+  r = RunProcess({PROBEBAKED_BIN, "--version"});
+  ASSERT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("probebaked " PROBEBAKE_VERSION_TEXT), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find("engine         " + i.at("engine_version").get<std::string>() +
+                       " (cache key probebake.key/"),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("kernel digest  " + i.at("kernel_digest").get<std::string>()),
+            std::string::npos)
+      << r.out;
+  EXPECT_NE(r.out.find("device "), std::string::npos) << r.out;
+
+  for (const std::string& bin : {std::string(PROBEBAKE_BIN), std::string(PROBEBAKED_BIN)}) {
+    r = RunProcess({bin, "--help"});
+    EXPECT_EQ(r.exit_code, 0) << r.err;
+    for (const contract::ExitCodeRow& row : contract::ExitCodeTable()) {
+      EXPECT_NE(r.out.find("  " + std::to_string(static_cast<int>(row.code)) + "  " +
+                           std::string(row.meaning)),
+                std::string::npos)
+          << bin << " " << row.name << "\n"
+          << r.out;
+    }
+  }
+  EXPECT_EQ(d.Stop(), 0);
+}
+
 }  // namespace
 }  // namespace probebake::it

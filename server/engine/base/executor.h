@@ -58,6 +58,10 @@ class JobControl {
   // Stage `stage` (1-based) of `stages`, `fraction` in [0, 1] of that stage.
   virtual void Progress(std::string_view name, int stage, int stages, double fraction) = 0;
   virtual void Check() = 0;
+  // How far the current stage has come, in [0, 1], from a loop that does not know which stage it
+  // runs in (the OpenCL dispatch loop); the pipeline's stage control turns it into Progress()
+  // (pipeline/bake_stages.cpp). Ignored by default.
+  virtual void Fraction(double) {}
 };
 
 // Makes every chunk of `executor`'s parallel loops check `control` for the scope's lifetime.

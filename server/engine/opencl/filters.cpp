@@ -156,6 +156,7 @@ HostVector<float> RunTiles(DeviceSource::Impl& s, const char* name, std::size_t 
     kernel.Enqueue(s.queue, {n}, {}, {kLocalSize});
     Finish(s.queue, name);
     begin += n;
+    if (control) control->Fraction(static_cast<double>(begin) / static_cast<double>(tile_count));
     const double seconds = std::max(1e-4, MsSince(t0) / 1e3);
     const double next = static_cast<double>(n) * kDispatchSeconds / seconds;
     batch = std::clamp<std::size_t>(static_cast<std::size_t>(next), 16, 4 * n);

@@ -1,6 +1,8 @@
 #include "engine/pipeline/bake_stages.h"
 
+#include <algorithm>
 #include <chrono>
+#include <string_view>
 
 #include "engine/base/digest.h"
 #include "engine/base/errors.h"
@@ -20,6 +22,41 @@ using Clock = std::chrono::steady_clock;
 double MsSince(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
+
+// The control one stage's filters run with: Check() and Progress() go to the job's control,
+// Fraction() (the OpenCL dispatch loop's, which knows no stage) becomes this stage's Progress().
+// The fraction a stage reports never decreases (a budget retry gathers again from 0, the reference
+// reports its own batches), and it is passed on in steps of at least kStep, so a stage posts at
+// most 1 / kStep events however many dispatches it runs.
+class StageControl final : public JobControl {
+ public:
+  StageControl(JobControl& job, std::string_view name, int stage, int stages)
+      : job_(job), name_(name), stage_(stage), stages_(stages) {
+    job_.Progress(name_, stage_, stages_, 0.0);
+  }
+  void Progress(std::string_view name, int stage, int stages, double fraction) override {
+    if (name == name_ && stage == stage_ && stages == stages_) {
+      Fraction(fraction);
+    } else {
+      job_.Progress(name, stage, stages, fraction);
+    }
+  }
+  void Fraction(double fraction) override {
+    fraction = std::clamp(fraction, 0.0, 1.0);
+    if (fraction < last_ + kStep && fraction < 1.0) return;
+    if (fraction <= last_) return;
+    last_ = fraction;
+    job_.Progress(name_, stage_, stages_, fraction);
+  }
+  void Check() override { job_.Check(); }
+
+ private:
+  static constexpr double kStep = 0.01;
+  JobControl& job_;
+  std::string_view name_;
+  int stage_, stages_;
+  double last_ = 0.0;
+};
 
 // Documented bounds of the fixed OpenCL profiles (README, "Profiles"; each is the limit a unit
 // test enforces on the probes and the hard cases). The hierarchical profiles take their bound from
@@ -134,7 +171,7 @@ BakeResult BakeStages(const Probe& probe, Job job, EngineContext& context, JobCo
   if (job.irradiance) {
     t0 = Clock::now();
     ++stage;
-    control.Progress("irradiance", stage, stages, 0.0);
+    StageControl stage_control(control, "irradiance", stage, stages);
     const ReferenceLobe lobe{ReferenceKernel::kCosine};
     const int size = job.irradiance->size;
     switch (job.irradiance->profile) {
@@ -150,7 +187,8 @@ BakeResult BakeStages(const Probe& probe, Job job, EngineContext& context, JobCo
               return a.options.terminator_face == b.options.terminator_face;
             },
             [&](const opencl::IrradianceBudgetPlan& plan) {
-              result.irradiance = opencl::IrradianceGather(*device, size, plan.options, control);
+              result.irradiance =
+                  opencl::IrradianceGather(*device, size, plan.options, stage_control);
             },
             [&](int samples) {
               const auto te = Clock::now();
@@ -163,13 +201,13 @@ BakeResult BakeStages(const Probe& probe, Job job, EngineContext& context, JobCo
         break;
       }
       case Profile::kBruteForce:
-        result.irradiance = opencl::BruteForceCube(*device, lobe, size, control);
+        result.irradiance = opencl::BruteForceCube(*device, lobe, size, stage_control);
         result.irradiance_error = StaticEstimate("relative_rms", kBruteForceBound, "reference",
                                                  "tests/unit/opencl_brute_force_test.cpp");
         break;
       default:
-        result.irradiance =
-            ReferenceFilterCube(source, lobe, size, executor, control, "irradiance", stage, stages);
+        result.irradiance = ReferenceFilterCube(source, lobe, size, executor, stage_control,
+                                                "irradiance", stage, stages);
         break;
     }
     result.timings_ms["irradiance"] = MsSince(t0);
@@ -201,13 +239,13 @@ BakeResult BakeStages(const Probe& probe, Job job, EngineContext& context, JobCo
       const SpecularLevelJob& level = job.specular->levels[i];
       ++stage;
       control.Check();
-      control.Progress("specular", stage, stages, 0.0);
+      StageControl stage_control(control, "specular", stage, stages);
       // One path for every level, profile and fix-up (phong_bake.h).
       const LevelFilterContext lc{probe.cube,
                                   reference ? &source : nullptr,
                                   device ? &*device : nullptr,
                                   executor,
-                                  control,
+                                  stage_control,
                                   stage,
                                   stages,
                                   i};

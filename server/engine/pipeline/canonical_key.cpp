@@ -19,7 +19,7 @@ std::string CanonicalKeyText(const Job& job, const std::string& probe_digest,
     return v ? std::to_string(*v) : std::string("auto");
   };
   const auto opt_num = [](const std::optional<double>& v) { return v ? ExactNumber(*v) : "absent"; };
-  std::string t = "probebake.key/4\n";
+  std::string t = std::string(kCanonicalKeyFormat) + "\n";
   const auto line = [&t](const std::string& k, const std::string& v) { t += k + "=" + v + "\n"; };
   line("probe", probe_digest);
   line("engine", identity.engine_version);

@@ -1,11 +1,16 @@
 #pragma once
 
 #include <string>
+#include <string_view>
 
 #include "engine/job/job.h"
 #include "engine/result/bake_result.h"
 
 namespace probebake::engine {
+
+// The first line of every key text: its encoding's name and version (a new version when the
+// encoding changes, so no old key can match a new result).
+inline constexpr std::string_view kCanonicalKeyFormat = "probebake.key/4";
 
 // The canonical field-by-field encoding of everything that decides the output, and its SHA-256
 // (README, "Cache key"). `job` is the job as requested, before Resolve(): Bake() keys that, so a

@@ -6,8 +6,10 @@ shows what it returns.
 The add-on drives the CLI contract of client/cli/README.md and nothing else:
   probebake bake PROBE --spec SPEC.json --out DIR [--server ADDR] --json
 stdout carries one JSON object per line (protobuf's JSON mapping of probebake.v1.BakeEvent with
-proto field names), stderr carries "probebake: error [CODE]: message" lines, and the exit code is
-the table of client/cli/README.md ("Exit codes").
+proto field names), a failure ends with an exit event {"exit": {"code", "name", "status",
+"message"}}, and the exit code is the table of client/cli/README.md ("Exit codes"). The error
+message comes from the exit event; stderr's "probebake: error [CODE]: message" lines are read only
+from a CLI too old to send one.
 """
 
 import json
@@ -408,6 +410,7 @@ class BakeSession:
         self.exit_code = None
         self.job_id = ""
         self.events = []
+        self.exit_event = None
         self.progress_events = 0
         self.progress = 0.0
         self.stage_text = "starting"
@@ -430,6 +433,7 @@ class BakeSession:
 
     def _launch(self):
         self._retry_at = None
+        self.exit_event = None
         argv = bake_command(self.probebake, self.probe, self.spec_path, self.out_dir, self.server)
         try:
             self.process = BakeProcess(argv, env=self.env)
@@ -474,6 +478,8 @@ class BakeSession:
         elif "failed" in ev:
             f = ev["failed"]
             self.message = "[%s] %s" % (f.get("code_name", ""), f.get("message", ""))
+        elif "exit" in ev:
+            self.exit_event = ev["exit"]
 
     def step(self):
         if self.finished:
@@ -498,8 +504,16 @@ class BakeSession:
         self._conclude(code)
         return self.finished
 
+    def exit_error(self):
+        """The exit event's "[STATUS]: message" (the form cli_error_message gives), or ""."""
+        e = self.exit_event
+        if not isinstance(e, dict) or not e.get("message"):
+            return ""
+        return "[%s]: %s" % (e.get("status", ""), e["message"])
+
     def _conclude(self, code):
-        err = cli_error_message(self.process.stderr_text()) or self.message
+        err = (self.exit_error() or cli_error_message(self.process.stderr_text())
+               or self.message)
         if self._cancel_requested_at is not None and code != EXIT_OK:
             self._finish("cancelled", code, "cancelled" + (": " + err if err else ""))
             return
