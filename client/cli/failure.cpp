@@ -44,12 +44,12 @@ std::string ExitEventLine(int exit_code) {
     for (const contract::ExitCodeRow& r : contract::ExitCodeTable())
       if (static_cast<int>(r.code) == exit_code) message = std::string(r.meaning);
   }
-  const nlohmann::json e = {{"exit",
-                             {{"code", exit_code},
-                              {"name", std::string(contract::ExitCodeName(exit_code))},
-                              {"status", status},
-                              {"message", message}}}};
-  return e.dump(-1, ' ', false, nlohmann::json::error_handler_t::replace);
+  const nlohmann::ordered_json e = {{"exit",
+                                     {{"code", exit_code},
+                                      {"name", std::string(contract::ExitCodeName(exit_code))},
+                                      {"status", status},
+                                      {"message", message}}}};
+  return e.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
 }
 
 }  // namespace probebake::cli

@@ -504,7 +504,8 @@ TEST_F(CliTest, DefaultChainAndPresets) {
   r = Cli({"presets"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   for (const char* name : {"default", "filament", "ue4", "phong", "web"})
-    EXPECT_NE(r.out.find(std::string("\n") + name + " "), std::string::npos) << name << r.out;
+    EXPECT_NE(("\n" + r.out).find(std::string("\n") + name + " "), std::string::npos)
+        << name << r.out;
   r = Cli({"presets", "filament"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
   EXPECT_EQ(json::parse(r.out).at("specular").at("lod_mapping"), "filament");

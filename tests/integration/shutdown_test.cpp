@@ -37,10 +37,13 @@ TEST(Shutdown, SigtermMidBakeCancelsAfterTheGracePeriod) {
   ASSERT_TRUE(cli_code.has_value());
   EXPECT_EQ(*cli_code, 4) << cli.Stderr();  // UNAVAILABLE: retry elsewhere or later
   EXPECT_NE(cli.Stderr().find("shutting down"), std::string::npos) << cli.Stderr();
-  // The last JSON event is the Failed event with the same status.
-  const std::string out = cli.Stdout();
-  const auto last_line = out.substr(out.rfind('\n', out.size() - 2) + 1);
-  EXPECT_NE(last_line.find("\"code_name\":\"UNAVAILABLE\""), std::string::npos) << last_line;
+  // The job's last event is the Failed event with the same status, and the CLI's exit event
+  // (client/cli/README.md, "--json") follows it.
+  const std::vector<nlohmann::json> events = JsonLines(cli.Stdout());
+  ASSERT_GE(events.size(), 2u) << cli.Stdout();
+  EXPECT_EQ(events[events.size() - 2].at("failed").at("code_name"), "UNAVAILABLE") << cli.Stdout();
+  EXPECT_EQ(events.back().at("exit").at("code"), 4) << cli.Stdout();
+  EXPECT_EQ(events.back().at("exit").at("status"), "UNAVAILABLE") << cli.Stdout();
   const auto code = d.process().Wait(30s);
   ASSERT_TRUE(code.has_value());
   EXPECT_EQ(*code, 0) << d.Log();
