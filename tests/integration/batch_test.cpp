@@ -87,6 +87,13 @@ TEST(Batch, OneCorruptProbeFailsAloneThroughTheDaemon) {
     EXPECT_EQ(started, 3);
     EXPECT_EQ(done, 2);
     EXPECT_EQ(failed, 1);
+    // The last line is the exit event of the partial batch (client/cli/README.md, "--json").
+    const json last = json::parse(r.out.substr(r.out.rfind('\n', r.out.size() - 2) + 1));
+    EXPECT_EQ(last.at("exit").at("code"), 8) << r.out;
+    EXPECT_EQ(last.at("exit").at("name"), "partial_batch") << r.out;
+    EXPECT_NE(last.at("exit").at("message").get<std::string>().find("1 of 3 probes failed"),
+              std::string::npos)
+        << r.out;
     CheckReport(json::parse(ReadFile(work / "out/batch.json")), work, work / "out", hits);
   }
   EXPECT_EQ(d.Stop(), 0);
