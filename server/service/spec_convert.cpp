@@ -73,6 +73,59 @@ engine::OutputsJob ParseOutputs(const v1::OutputsSpec& spec) {
       "outputs.mip_chain", spec.mip_chain(),
       {{"resample", engine::MipChain::kResample}, {"per_level", engine::MipChain::kPerLevel}},
       engine::MipChain::kResample);
+  for (int i = 0; i < spec.image_encodings_size(); ++i) {
+    const std::string f = "outputs.image_encodings[" + std::to_string(i) + "]";
+    if (spec.image_encodings(i).empty()) Fail(f, "empty (one of \"rgbm\", \"rgbd\", \"rgbe\")");
+    const engine::ImageEncoding e =
+        Choose<engine::ImageEncoding>(f, spec.image_encodings(i),
+                                      {{"rgbm", engine::ImageEncoding::kRgbm},
+                                       {"rgbd", engine::ImageEncoding::kRgbd},
+                                       {"rgbe", engine::ImageEncoding::kRgbe}},
+                                      engine::ImageEncoding::kRgbm);
+    if (std::find(out.image_encodings.begin(), out.image_encodings.end(), e) !=
+        out.image_encodings.end())
+      Fail(f, "\"" + spec.image_encodings(i) + "\" is listed twice");
+    out.image_encodings.push_back(e);
+  }
+  std::sort(out.image_encodings.begin(), out.image_encodings.end());
+  for (int i = 0; i < spec.image_layouts_size(); ++i) {
+    const std::string f = "outputs.image_layouts[" + std::to_string(i) + "]";
+    if (spec.image_layouts(i).empty())
+      Fail(f, "empty (one of \"cube\", \"equirect\", \"octahedral\")");
+    const engine::ImageLayout l =
+        Choose<engine::ImageLayout>(f, spec.image_layouts(i),
+                                    {{"cube", engine::ImageLayout::kCube},
+                                     {"equirect", engine::ImageLayout::kEquirect},
+                                     {"octahedral", engine::ImageLayout::kOctahedral}},
+                                    engine::ImageLayout::kCube);
+    if (std::find(out.image_layouts.begin(), out.image_layouts.end(), l) != out.image_layouts.end())
+      Fail(f, "\"" + spec.image_layouts(i) + "\" is listed twice");
+    out.image_layouts.push_back(l);
+  }
+  std::sort(out.image_layouts.begin(), out.image_layouts.end());
+  if (!out.image_layouts.empty() && out.image_encodings.empty()) {
+    Fail("outputs.image_layouts", "needs outputs.image_encodings (the layouts of which images?)");
+  }
+  if (!out.image_encodings.empty() && out.image_layouts.empty()) {
+    out.image_layouts.push_back(engine::ImageLayout::kCube);
+  }
+  if (spec.has_rgbm_range()) {
+    out.rgbm_range = CheckRange("outputs.rgbm_range", spec.rgbm_range(), 1, 65504);
+  }
+  out.orientation = Choose<engine::Orientation>("outputs.orientation", spec.orientation(),
+                                                {{"canonical", engine::Orientation::kCanonical},
+                                                 {"filament", engine::Orientation::kFilament},
+                                                 {"godot", engine::Orientation::kGodot},
+                                                 {"threejs", engine::Orientation::kThreejs},
+                                                 {"unity", engine::Orientation::kUnity},
+                                                 {"unreal", engine::Orientation::kUnreal}},
+                                                engine::Orientation::kCanonical);
+  out.mirror = Choose<engine::MirrorAxis>("outputs.mirror", spec.mirror(),
+                                          {{"none", engine::MirrorAxis::kNone},
+                                           {"x", engine::MirrorAxis::kX},
+                                           {"y", engine::MirrorAxis::kY},
+                                           {"z", engine::MirrorAxis::kZ}},
+                                          engine::MirrorAxis::kNone);
   return out;
 }
 
@@ -83,6 +136,16 @@ void CheckOutputsNeeds(const engine::Job& job) {
          "not written for a \"scene\": its planned levels are per-material level sets, not one mip "
          "chain (bake the levels `probebake plan` prints as an explicit \"specular\" section to get "
          "containers)");
+  }
+  if (!job.outputs->image_encodings.empty()) {
+    if (job.scene) {
+      Fail("outputs.image_encodings",
+           "not written for a \"scene\" (bake the planned levels as an explicit \"specular\" "
+           "section to get images)");
+    }
+    if (!job.specular && !job.irradiance) {
+      Fail("outputs.image_encodings", "needs `specular` or `irradiance`");
+    }
   }
   for (const engine::Container c : job.outputs->containers) {
     const std::string f = "outputs.containers: \"" + std::string(engine::ContainerName(c)) + "\"";

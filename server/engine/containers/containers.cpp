@@ -8,6 +8,8 @@
 #include <string>
 
 #include "engine/base/errors.h"
+#include "engine/containers/image_outputs.h"
+#include "engine/containers/orientation.h"
 #include "engine/image/image.h"
 
 namespace probebake::engine {
@@ -37,6 +39,24 @@ std::string OutputsKeyText(const std::optional<OutputsJob>& outputs) {
   if (outputs->Has(Container::kDds))
     t += "outputs.dds_format=" + std::string(Ktx2FormatName(outputs->dds_format)) + "\n";
   t += "outputs.mip_chain=" + std::string(MipChainName(outputs->mip_chain)) + "\n";
+  // The image outputs and the orientation: lines only where they differ from the defaults, so
+  // the keys of specs without them stay what they were.
+  if (!outputs->image_encodings.empty()) {
+    std::string encs, lays;
+    for (ImageEncoding e : outputs->image_encodings)
+      encs += (encs.empty() ? "" : ",") + std::string(ImageEncodingName(e));
+    for (ImageLayout l : outputs->image_layouts)
+      lays += (lays.empty() ? "" : ",") + std::string(ImageLayoutName(l));
+    t += "outputs.image_encodings=" + encs + "\n";
+    t += "outputs.image_layouts=" + lays + "\n";
+    char range[32];
+    std::snprintf(range, sizeof range, "%.17g", outputs->rgbm_range);
+    t += "outputs.rgbm_range=" + std::string(range) + "\n";
+  }
+  if (outputs->orientation != Orientation::kCanonical)
+    t += "outputs.orientation=" + std::string(OrientationName(outputs->orientation)) + "\n";
+  if (outputs->mirror != MirrorAxis::kNone)
+    t += "outputs.mirror=" + std::string(MirrorAxisName(outputs->mirror)) + "\n";
   return t;
 }
 
@@ -181,6 +201,27 @@ nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out) {
   if (need_chain) chain = BuildMipChain(levels, "outputs.mip_chain", &info);
   c["mip_chain"] = MipChainName(o.mip_chain);
 
+  // The orientation preset and mirror (docs/orientation.md), applied once to the cubes of the
+  // cube containers (KTX2, DDS, cube-layout images). The OpenEXR envmap and glTF keep the
+  // orientation their specifications define; the 2-D image layouts are in CONVENTIONS' frame.
+  const SignedPermutation orient = FileToCanonical(o.orientation, o.mirror);
+  BakeResult oriented_view;
+  std::vector<CubeMap> oriented_chain;
+  if (!orient.IsIdentity()) {
+    oriented_view.job = result.job;
+    for (const SpecularLevelResult& l : result.specular)
+      oriented_view.specular.push_back({OrientCube(l.cube, orient), l.kernel, std::nullopt});
+    if (result.irradiance) oriented_view.irradiance = OrientCube(*result.irradiance, orient);
+    for (const CubeMap& m : chain) oriented_chain.push_back(OrientCube(m, orient));
+  }
+  const BakeResult& cubes = orient.IsIdentity() ? result : oriented_view;
+  const std::vector<CubeMap>& cube_chain = orient.IsIdentity() ? chain : oriented_chain;
+  c["orientation"] = {{"preset", OrientationName(o.orientation)},
+                      {"mirror", MirrorAxisName(o.mirror)},
+                      {"description", OrientationDescription(o.orientation)},
+                      {"file_to_canonical", {{"axis", orient.axis}, {"sign", orient.sign}}},
+                      {"applies_to", {"ktx2", "dds", "images with layout cube"}}};
+
   if (o.Has(Container::kExrMip) && !per_level && !levels.empty() &&
       !IsPowerOfTwo(levels[0]->size)) {
     throw EngineError(ErrorCode::kInvalidSpec,
@@ -197,8 +238,8 @@ nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out) {
   if (o.Has(Container::kKtx2)) {
     const Ktx2Format fmt = o.ktx2_format;
     nlohmann::json j = WriteCubeFiles(
-        result, out, "specular", "irradiance", ".ktx2", per_level, fmt == Ktx2Format::kRgba16f,
-        chain, info, files,
+        cubes, out, "specular", "irradiance", ".ktx2", per_level, fmt == Ktx2Format::kRgba16f,
+        cube_chain, info, files,
         [fmt](OutputFiles& sink, const std::string& name, std::span<const CubeMap> mips) {
           return WriteKtx2Cube(sink, name, mips, fmt);
         });
@@ -210,8 +251,8 @@ nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out) {
   if (o.Has(Container::kDds)) {
     const Ktx2Format fmt = o.dds_format;
     nlohmann::json j = WriteCubeFiles(
-        result, out, "specular", "irradiance", ".dds", per_level, fmt == Ktx2Format::kRgba16f,
-        chain, info, files,
+        cubes, out, "specular", "irradiance", ".dds", per_level, fmt == Ktx2Format::kRgba16f,
+        cube_chain, info, files,
         [fmt](OutputFiles& sink, const std::string& name, std::span<const CubeMap> mips) {
           return WriteDdsCube(sink, name, mips, fmt);
         });
@@ -242,6 +283,21 @@ nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out) {
     WriteShJson(out, "sh.json", *result.sh);
     c["sh_json"] = {{"file", "sh.json"}};
     files.push_back("sh.json");
+  }
+  if (!o.image_encodings.empty()) {
+    std::vector<ImageSource> sources;
+    for (std::size_t i = 0; i < result.specular.size(); ++i) {
+      sources.push_back({"specular_" + std::to_string(i), static_cast<int>(i),
+                         &result.specular[i].cube, &cubes.specular[i].cube});
+    }
+    if (result.irradiance) {
+      sources.push_back({"irradiance", -1, &*result.irradiance, &*cubes.irradiance});
+    }
+    nlohmann::json j = WriteImageOutputs(out, o, sources, files);
+    if (std::find(o.image_encodings.begin(), o.image_encodings.end(), ImageEncoding::kRgbm) !=
+        o.image_encodings.end())
+      j["rgbm_range"] = o.rgbm_range;
+    c["images"] = j;
   }
   c["files"] = files;
   return c;

@@ -14,15 +14,13 @@
 //     phase: its Y1-1, Y11, Y2-1, Y21 are the negatives of ours. So
 //       c_gltf(l, m) = (-1)^[m odd] * A_l * L_lm = (-1)^[m odd] * pi * (our E/pi form).
 //     Directions are glTF's world frame (right-handed, +Y up), which is ours: no rotation.
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
-
 #include <cmath>
 #include <fstream>
 #include <numbers>
 
 #include "engine/base/errors.h"
 #include "engine/containers/containers.h"
+#include "engine/containers/image_outputs.h"
 #include "engine/result/bake_result.h"
 
 namespace probebake::engine {
@@ -77,18 +75,7 @@ void WriteRgbdPng(OutputFiles& files, const std::string& name, const CubeMap& cu
       std::copy(e.begin(), e.end(), px.begin() + (static_cast<std::ptrdiff_t>(y) * s + x) * 4);
     }
   }
-  OIIO::ImageSpec spec(s, s, 4, OIIO::TypeDesc::UINT8);
-  // The alpha channel is D, not coverage: no (un)premultiplication on the way out.
-  spec.attribute("oiio:UnassociatedAlpha", 1);
-  std::vector<unsigned char> bytes;
-  OIIO::Filesystem::IOVecOutput proxy(bytes);
-  auto out = OIIO::ImageOutput::create("png");
-  if (!out || !out->set_ioproxy(&proxy) || !out->open(name, spec) ||
-      !out->write_image(OIIO::TypeDesc::UINT8, px.data()) || !out->close()) {
-    throw EngineError(ErrorCode::kInternal,
-                      name + ": PNG encoder: " + (out ? out->geterror() : std::string()));
-  }
-  files.Add(name, std::string(bytes.begin(), bytes.end()));
+  files.Add(name, EncodePngRgba8(name, s, s, px));
 }
 
 }  // namespace

@@ -26,4 +26,60 @@ std::string_view Ktx2FormatName(Ktx2Format f) {
   return f == Ktx2Format::kRgba32f ? "rgba32f" : "rgba16f";
 }
 
+std::string_view ImageEncodingName(ImageEncoding e) {
+  switch (e) {
+    case ImageEncoding::kRgbm:
+      return "rgbm";
+    case ImageEncoding::kRgbd:
+      return "rgbd";
+    case ImageEncoding::kRgbe:
+      return "rgbe";
+  }
+  return "?";
+}
+
+std::string_view ImageLayoutName(ImageLayout l) {
+  switch (l) {
+    case ImageLayout::kCube:
+      return "cube";
+    case ImageLayout::kEquirect:
+      return "equirect";
+    case ImageLayout::kOctahedral:
+      return "octahedral";
+  }
+  return "?";
+}
+
+std::string_view OrientationName(Orientation o) {
+  switch (o) {
+    case Orientation::kCanonical:
+      return "canonical";
+    case Orientation::kFilament:
+      return "filament";
+    case Orientation::kGodot:
+      return "godot";
+    case Orientation::kThreejs:
+      return "threejs";
+    case Orientation::kUnity:
+      return "unity";
+    case Orientation::kUnreal:
+      return "unreal";
+  }
+  return "?";
+}
+
+std::string_view MirrorAxisName(MirrorAxis m) {
+  switch (m) {
+    case MirrorAxis::kNone:
+      return "none";
+    case MirrorAxis::kX:
+      return "x";
+    case MirrorAxis::kY:
+      return "y";
+    case MirrorAxis::kZ:
+      return "z";
+  }
+  return "?";
+}
+
 }  // namespace probebake::engine

@@ -31,11 +31,38 @@ enum class MipChain { kResample, kPerLevel };
 // VK_FORMAT_R32G32B32A32_SFLOAT / DXGI_FORMAT_R32G32B32A32_FLOAT.
 enum class Ktx2Format { kRgba16f, kRgba32f };
 
+// 8-bit and shared-exponent encodings of the image outputs (image_outputs.h, README "Images").
+//   kRgbm: 8-bit RGBA PNG, value = rgb * a * range (three.js RGBMLoader's decoding, linear).
+//   kRgbd: 8-bit RGBA PNG, value = rgb^2.2 / d (Babylon.js RGBD, the glTF container's encoder).
+//   kRgbe: Radiance .hdr, RGBE with a shared exponent, run-length encoded scanlines.
+enum class ImageEncoding { kRgbm, kRgbd, kRgbe };
+
+// How a cube becomes images: six face images (kCube), one lat-long image of width 2H, H = 2S
+// (kEquirect, CONVENTIONS' mapping), or one octahedral square of side 2S (kOctahedral, pole +Y;
+// docs/layouts.md).
+enum class ImageLayout { kCube, kEquirect, kOctahedral };
+
+// The frame the cube containers are written for (docs/orientation.md): the canonical cube of
+// CONVENTIONS.md, or the cube an engine's sampler reads as the same environment.
+enum class Orientation { kCanonical, kFilament, kGodot, kThreejs, kUnity, kUnreal };
+
+// A mirror of the written cubes about the plane normal to one axis of the file's frame, applied
+// after the orientation preset.
+enum class MirrorAxis { kNone, kX, kY, kZ };
+
+// three.js RGBMLoader's default maxRange (the value its decoder multiplies by).
+inline constexpr double kDefaultRgbmRange = 7.0;
+
 struct OutputsJob {
   std::vector<Container> containers;  // distinct, sorted by enumerator (the canonical order)
   Ktx2Format ktx2_format = Ktx2Format::kRgba16f;
   Ktx2Format dds_format = Ktx2Format::kRgba16f;
   MipChain mip_chain = MipChain::kResample;
+  std::vector<ImageEncoding> image_encodings;  // distinct, sorted by enumerator
+  std::vector<ImageLayout> image_layouts;      // distinct, sorted; {kCube} when encodings are given
+  double rgbm_range = kDefaultRgbmRange;
+  Orientation orientation = Orientation::kCanonical;
+  MirrorAxis mirror = MirrorAxis::kNone;
 
   bool Has(Container c) const {
     for (Container x : containers)
@@ -47,5 +74,9 @@ struct OutputsJob {
 std::string_view ContainerName(Container c);
 std::string_view MipChainName(MipChain m);
 std::string_view Ktx2FormatName(Ktx2Format f);
+std::string_view ImageEncodingName(ImageEncoding e);
+std::string_view ImageLayoutName(ImageLayout l);
+std::string_view OrientationName(Orientation o);
+std::string_view MirrorAxisName(MirrorAxis m);
 
 }  // namespace probebake::engine

@@ -135,9 +135,28 @@ class Estimate {
   void AddContainers(const OutputsJob& outputs) {
     int repacks = 0;
     for (Container c : outputs.containers) repacks += c == Container::kShJson ? 0 : 1;
-    if (repacks == 0) return;
-    Add("outputs.containers", output_texels_ * kContainerBytesPerTexel * repacks,
-        output_texels_ * kContainerBytesPerTexel * repacks / kEncodeBytesPerSecond);
+    if (repacks > 0) {
+      Add("outputs.containers", output_texels_ * kContainerBytesPerTexel * repacks,
+          output_texels_ * kContainerBytesPerTexel * repacks / kEncodeBytesPerSecond);
+    }
+    // An oriented copy of every output cube for the cube containers.
+    if (outputs.orientation != Orientation::kCanonical || outputs.mirror != MirrorAxis::kNone)
+      Add("outputs.orientation", output_texels_ * kContainerBytesPerTexel, 0.0);
+    // Image outputs: per (encoding, layout) the image's pixels (a 2-D layout has 8/6 or 4/6 of
+    // the cube's texels), each held as float, decoded and encoded bytes, and for 2-D layouts
+    // sampled once and read back twice at the cube's texels (three passes).
+    double images = 0.0;
+    for (ImageLayout l : outputs.image_layouts) {
+      const double area = l == ImageLayout::kEquirect     ? 8.0 / 6.0
+                          : l == ImageLayout::kOctahedral ? 4.0 / 6.0
+                                                          : 1.0;
+      images += static_cast<double>(outputs.image_encodings.size()) *
+                (l == ImageLayout::kCube ? 1.0 : 3.0 * area);
+    }
+    if (images > 0.0) {
+      Add("outputs.image_encodings", output_texels_ * kContainerBytesPerTexel * images,
+          output_texels_ * kContainerBytesPerTexel * images / kEncodeBytesPerSecond);
+    }
   }
 
   JobCost Finish(const Job& job) {
