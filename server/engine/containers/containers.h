@@ -15,6 +15,7 @@
 #include <string>
 #include <vector>
 
+#include "engine/containers/image_outputs.h"
 #include "engine/cubemap/cubemap.h"
 #include "engine/job/outputs_job.h"
 #include "engine/math/sh.h"
@@ -85,10 +86,7 @@ TexelAddress ExrFaceTexelToCubeTexel(int face, int px, int py, int s);
 // coefficients (order >= 3; higher bands are dropped): see gltf.cpp for the conversion.
 std::array<std::array<double, 3>, 9> GltfIrradianceCoefficients(const ShCoefficients& radiance);
 
-// RGBD encoding of one linear RGB value (EXT_lights_image_based, "RGBD", as Babylon.js packs it):
-// returns 8-bit R, G, B, D; values whose largest channel exceeds 255 clamp (counted in
-// `clamped`).
-std::array<std::uint8_t, 4> EncodeRgbd(const float* rgb, std::int64_t& clamped);
+// EncodeRgbd, the RGBD encoder of the glTF faces and the rgbd images: image_outputs.h.
 
 // Writes `base`.gltf and the RGBD PNG faces `base`_m<mip>_f<face>.png; returns the manifest
 // object (file, images, mips).

@@ -8,7 +8,6 @@
 #include <numbers>
 
 #include "engine/base/errors.h"
-#include "engine/containers/containers.h"
 #include "engine/containers/encoding_error.h"
 
 namespace probebake::engine {
@@ -43,6 +42,26 @@ std::array<float, 3> DecodeRgbm(const std::uint8_t* rgba, double range) {
   const double a = rgba[3] / 255.0;
   std::array<float, 3> out{};
   for (int c = 0; c < 3; ++c) out[c] = static_cast<float>(rgba[c] / 255.0 * a * range);
+  return out;
+}
+
+// RGBD as the extension's reference runtime packs it (Babylon.js toRGBD / fromRGBD, range 255):
+//   m = max(r, g, b); D = clamp(floor(max(255 / m, 1)) / 255, 0, 1);
+//   stored = (gamma(rgb * D), D) with gamma(x) = x^(1/2.2), each quantised to 8 bits;
+//   decoded = stored_rgb^2.2 / D.
+// D is a multiple of 1/255, so it is stored exactly; a value whose m exceeds 255 saturates
+// (D = 1/255 and rgb * D > 1 clamps to 1) and is counted.
+std::array<std::uint8_t, 4> EncodeRgbd(const float* rgb, std::int64_t& clamped) {
+  const double m = std::max({static_cast<double>(rgb[0]), static_cast<double>(rgb[1]),
+                             static_cast<double>(rgb[2]), 1e-30});
+  const double d = std::clamp(std::floor(std::max(255.0 / m, 1.0)) / 255.0, 1.0 / 255.0, 1.0);
+  if (m > 255.0) ++clamped;
+  std::array<std::uint8_t, 4> out{};
+  for (int c = 0; c < 3; ++c) {
+    const double v = std::clamp(static_cast<double>(rgb[c]) * d, 0.0, 1.0);
+    out[c] = static_cast<std::uint8_t>(std::lround(std::pow(v, 1.0 / 2.2) * 255.0));
+  }
+  out[3] = static_cast<std::uint8_t>(std::lround(d * 255.0));
   return out;
 }
 

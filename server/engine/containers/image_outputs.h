@@ -36,7 +36,12 @@ namespace probebake::engine {
 std::array<std::uint8_t, 4> EncodeRgbm(const float* rgb, double range, std::int64_t& clamped);
 std::array<float, 3> DecodeRgbm(const std::uint8_t* rgba, double range);
 
-// The decoding of EncodeRgbd (containers.h): (rgb / 255)^2.2 / (d / 255).
+// RGBD encoding of one linear RGB value (EXT_lights_image_based, "RGBD", as Babylon.js packs it;
+// the glTF container's faces and the rgbd images): returns 8-bit R, G, B, D; values whose largest
+// channel exceeds 255 clamp (counted in `clamped`).
+std::array<std::uint8_t, 4> EncodeRgbd(const float* rgb, std::int64_t& clamped);
+
+// Its decoding: (rgb / 255)^2.2 / (d / 255).
 std::array<float, 3> DecodeRgbd(const std::uint8_t* rgbd);
 
 // Radiance RGBE (Ward, Graphics Gems II; Radiance color.c setcolr / colr_color): with
