@@ -147,6 +147,17 @@ void CheckOutputsNeeds(const engine::Job& job) {
       Fail("outputs.image_encodings", "needs `specular` or `irradiance`");
     }
   }
+  const engine::OutputsJob& o = *job.outputs;
+  const bool cube_images =
+      !o.image_encodings.empty() && std::find(o.image_layouts.begin(), o.image_layouts.end(),
+                                              engine::ImageLayout::kCube) != o.image_layouts.end();
+  if ((o.orientation != engine::Orientation::kCanonical || o.mirror != engine::MirrorAxis::kNone) &&
+      !o.Has(engine::Container::kKtx2) && !o.Has(engine::Container::kDds) && !cube_images) {
+    Fail(
+        o.orientation != engine::Orientation::kCanonical ? "outputs.orientation" : "outputs.mirror",
+        "orients the cube files (\"ktx2\", \"dds\", images with layout \"cube\"), and none is "
+        "requested (\"exr_mip\", \"gltf\" and the 2-D layouts keep their own orientation)");
+  }
   for (const engine::Container c : job.outputs->containers) {
     const std::string f = "outputs.containers: \"" + std::string(engine::ContainerName(c)) + "\"";
     switch (c) {

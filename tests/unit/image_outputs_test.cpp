@@ -621,8 +621,13 @@ TEST(ImageOutputsSpec, BadValuesNameTheirField) {
       {R"({"image_layouts": ["equirect"]})", {"outputs.image_layouts", "image_encodings"}},
       {R"({"image_encodings": ["rgbm"], "rgbm_range": 0.5})", {"outputs.rgbm_range", "0.5"}},
       {R"({"image_encodings": ["rgbm"], "rgbm_range": 1e6})", {"outputs.rgbm_range"}},
-      {R"({"orientation": "opengl"})", {"outputs.orientation", "opengl", "unreal"}},
-      {R"({"mirror": "w"})", {"outputs.mirror", "\"w\""}},
+      {R"({"containers": ["dds"], "orientation": "opengl"})",
+       {"outputs.orientation", "opengl", "unreal"}},
+      {R"({"containers": ["ktx2"], "mirror": "w"})", {"outputs.mirror", "\"w\""}},
+      // A preset with nothing it applies to.
+      {R"({"containers": ["exr_mip"], "orientation": "unity"})", {"outputs.orientation", "ktx2"}},
+      {R"({"image_encodings": ["rgbe"], "image_layouts": ["equirect"], "mirror": "x"})",
+       {"outputs.mirror", "cube"}},
   };
   for (const auto& [spec, names] : cases) {
     const std::string msg = SpecError(spec);
