@@ -10,12 +10,16 @@
 #include <OpenImageIO/imageio.h>
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
 #include <cstring>
 #include <filesystem>
 #include <functional>
+#include <glm/geometric.hpp>
 #include <string>
 #include <vector>
 
+#include "engine/containers/image_outputs.h"
 #include "engine/cubemap/cubemap.h"
 #include "support/test_files.h"
 
@@ -39,6 +43,27 @@ testing::RgbImage DirectionProbe(int n) {
         for (int c = 0; c < 3; ++c) img.Pixel(i, f * n + j)[c] = static_cast<float>(d[c] + 2.0);
       }
   return img;
+}
+
+// The direction probe as a horizontal cross (4n x 3n: +Y above +Z, then -X +Z +X -Z, -Y below),
+// each face in our orientation: the input the benchmark gives cmgen (bench/probe_bench.cpp).
+testing::RgbImage DirectionCross(int n) {
+  const testing::RgbImage stack = DirectionProbe(n);
+  testing::RgbImage cross{4 * n, 3 * n,
+                          std::vector<float>(static_cast<std::size_t>(12) * n * n * 3, 0.0f)};
+  const auto put = [&](int f, int cx, int cy) {
+    for (int j = 0; j < n; ++j)
+      for (int i = 0; i < n; ++i)
+        for (int c = 0; c < 3; ++c)
+          cross.Pixel(cx * n + i, cy * n + j)[c] = stack.Pixel(i, f * n + j)[c];
+  };
+  put(engine::kPosY, 1, 0);
+  put(engine::kNegX, 0, 1);
+  put(engine::kPosZ, 1, 1);
+  put(engine::kPosX, 2, 1);
+  put(engine::kNegZ, 3, 1);
+  put(engine::kNegY, 1, 2);
+  return cross;
 }
 
 glm::dvec3 Decode(const float* t) { return {t[0] - 2.0, t[1] - 2.0, t[2] - 2.0}; }
@@ -204,21 +229,7 @@ TEST(Orientation, FilamentPresetIsWhatCmgenWrites) {
                                                "installs libfilament-tools";
   const int n = 16;
   testing::ScratchDir dir("orientation_cmgen");
-  const testing::RgbImage stack = DirectionProbe(n);
-  testing::RgbImage cross{4 * n, 3 * n,
-                          std::vector<float>(static_cast<std::size_t>(12) * n * n * 3, 0.0f)};
-  const auto put = [&](int f, int cx, int cy) {
-    for (int j = 0; j < n; ++j)
-      for (int i = 0; i < n; ++i)
-        for (int c = 0; c < 3; ++c)
-          cross.Pixel(cx * n + i, cy * n + j)[c] = stack.Pixel(i, f * n + j)[c];
-  };
-  put(engine::kPosY, 1, 0);
-  put(engine::kNegX, 0, 1);
-  put(engine::kPosZ, 1, 1);
-  put(engine::kPosX, 2, 1);
-  put(engine::kNegZ, 3, 1);
-  put(engine::kNegY, 1, 2);
+  const testing::RgbImage cross = DirectionCross(n);
   testing::WriteExr(dir.File("probe.exr"), cross);
   const std::string cmd = "/usr/bin/cmgen -q -s " + std::to_string(n) +
                           " -f exr --ibl-min-lod-size=" + std::to_string(n) +
@@ -257,6 +268,39 @@ TEST(Orientation, FilamentPresetIsWhatCmgenWrites) {
         moved += a.face != f || a.i != i || a.j != j;
       }
   EXPECT_GT(moved, 6 * n * n / 2);
+}
+
+// cmgen's octahedral output (--type=octahedron, --no-mirror so that its environment is our cube
+// unchanged) is an independent writer of the octahedral layout of docs/layouts.md: every pixel of
+// its image must hold the direction our mapping gives that pixel, up to the two resamplings in
+// between: cmgen's lookup of the n = 16 cube (within half a texel diagonal, sqrt(2)/2 x 2/n rad:
+// the texel angle is largest at the face centres, 2/n) and where it puts its pixel centres
+// (measured about half a pixel from ours, a mean of 0.07 rad: within half a pixel diagonal of the
+// n x n image, sqrt(2)/2 x 2/n rad near the pole, where its pixels are largest). So the bound is
+// sqrt(2) x 2/n = 0.177 rad; a mirrored, rotated or differently folded map is off by 1 rad or more
+// on most pixels. This checks the pole, the axes and the fold, not the half-pixel convention.
+TEST(Orientation, OctahedralLayoutIsCmgensOctahedron) {
+  ASSERT_TRUE(fs::exists("/usr/bin/cmgen"));
+  const int n = 16;
+  testing::ScratchDir dir("octahedral_cmgen");
+  testing::WriteExr(dir.File("probe.exr"), DirectionCross(n));
+  const std::string cmd = "/usr/bin/cmgen -q -s " + std::to_string(n) +
+                          " --no-mirror -t octahedron -f exr -x " + dir.File("oct") + " " +
+                          dir.File("probe.exr") + " > /dev/null 2>&1";
+  ASSERT_EQ(testing::RunCommand(cmd), 0) << cmd;
+  const testing::RgbImage oct = testing::ReadExr(dir.File("oct/probe/skybox.exr"));
+  ASSERT_EQ(oct.width, oct.height);
+  const double bound = std::sqrt(2.0) * 2.0 / n;
+  double worst = 0;
+  for (int y = 0; y < oct.height; ++y)
+    for (int x = 0; x < oct.width; ++x) {
+      const glm::dvec3 got = glm::normalize(Decode(oct.Pixel(x, y)));
+      const glm::dvec3 want = engine::LayoutPixelDirection(engine::ImageLayout::kOctahedral, x, y,
+                                                           oct.width, oct.height);
+      const double a = std::acos(std::clamp(glm::dot(got, want), -1.0, 1.0));
+      worst = std::max(worst, a);
+    }
+  EXPECT_LE(worst, bound) << "largest angle between cmgen's pixel and ours (rad)";
 }
 
 }  // namespace
