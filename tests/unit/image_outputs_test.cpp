@@ -484,6 +484,12 @@ TEST(ImageOutputsBake, ManifestErrorsWithinTheEncodingsBounds) {
     } else {
       EXPECT_EQ(set.at("error"), q) << what;
       EXPECT_FALSE(set.contains("layout_error")) << what;
+      // One error per face file; together they make the set's figure (sums of squares).
+      ASSERT_EQ(set.at("file_errors").size(), 6u) << what;
+      double worst = 0;
+      for (const auto& fe : set.at("file_errors"))
+        worst = std::max(worst, fe.at("max_abs").get<double>());
+      EXPECT_EQ(worst, q.at("max_abs").get<double>()) << what;
     }
   }
   EXPECT_TRUE(some_clamped) << "the mirror level exceeds the RGBM range 16 at +Y";

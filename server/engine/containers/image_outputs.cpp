@@ -386,10 +386,14 @@ nlohmann::json WriteImageOutputs(OutputFiles& out, const OutputsJob& o,
         if (layout == ImageLayout::kCube) {
           CubeMap decoded(s);
           const std::size_t face = static_cast<std::size_t>(s) * s * 3;
+          const std::vector<double> face_weights = FaceSolidAngles(s);
+          nlohmann::json file_errors = nlohmann::json::array();
           for (int f = 0; f < kFaceCount; ++f) {
             const std::string file = src.stem + "_" + kFaceNames[f] + Extension(enc);
             const std::span<const float> texels(src.oriented->texels.data() + f * face, face);
             Encoded x = EncodeImage(file, enc, o.rgbm_range, s, s, texels, clamped);
+            file_errors.push_back(
+                EncodingErrorJson(MeasureEncodingError(texels, x.decoded, face_weights)));
             std::copy(x.decoded.begin(), x.decoded.end(),
                       decoded.texels.begin() + static_cast<std::ptrdiff_t>(f * face));
             out.Add(file, std::move(x.bytes));
@@ -404,6 +408,7 @@ nlohmann::json WriteImageOutputs(OutputFiles& out, const OutputsJob& o,
           e["mirror"] = MirrorAxisName(o.mirror);
           e["quantisation_error"] = q;
           e["error"] = q;
+          e["file_errors"] = file_errors;
         } else {
           const std::string file =
               src.stem + "_" + std::string(ImageLayoutName(layout)) + Extension(enc);
