@@ -75,12 +75,14 @@ engine::OutputsJob ParseOutputs(const v1::OutputsSpec& spec) {
       engine::MipChain::kResample);
   for (int i = 0; i < spec.image_encodings_size(); ++i) {
     const std::string f = "outputs.image_encodings[" + std::to_string(i) + "]";
-    if (spec.image_encodings(i).empty()) Fail(f, "empty (one of \"rgbm\", \"rgbd\", \"rgbe\")");
+    if (spec.image_encodings(i).empty())
+      Fail(f, "empty (one of \"rgbm\", \"rgbd\", \"rgbe\", \"exr\")");
     const engine::ImageEncoding e =
         Choose<engine::ImageEncoding>(f, spec.image_encodings(i),
                                       {{"rgbm", engine::ImageEncoding::kRgbm},
                                        {"rgbd", engine::ImageEncoding::kRgbd},
-                                       {"rgbe", engine::ImageEncoding::kRgbe}},
+                                       {"rgbe", engine::ImageEncoding::kRgbe},
+                                       {"exr", engine::ImageEncoding::kExr}},
                                       engine::ImageEncoding::kRgbm);
     if (std::find(out.image_encodings.begin(), out.image_encodings.end(), e) !=
         out.image_encodings.end())

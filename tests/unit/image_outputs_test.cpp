@@ -342,7 +342,7 @@ const Bake& Baked() {
       "irradiance": {"size": 4, "profile": "reference"},
       "specular": {"lobe": "ggx", "profile": "reference",
                    "levels": [{"roughness": 0.0, "size": 16}, {"roughness": 0.5, "size": 8}]},
-      "outputs": {"image_encodings": ["rgbe", "rgbm", "rgbd"],
+      "outputs": {"image_encodings": ["rgbe", "exr", "rgbm", "rgbd"],
                   "image_layouts": ["octahedral", "cube", "equirect"], "rgbm_range": 16}})";
   const int code = testing::RunBakeInProcess(b->dir->File("probe.exr"), spec, b->dir->File("out"));
   EXPECT_EQ(code, 0);
@@ -423,11 +423,11 @@ TEST(ImageOutputsBake, ManifestListsEverySetAndFile) {
   const Bake& b = Baked();
   ASSERT_FALSE(b.manifest.is_null());
   const nlohmann::json& im = b.manifest.at("containers").at("images");
-  EXPECT_EQ(im.at("encodings"), nlohmann::json({"rgbm", "rgbd", "rgbe"}));
+  EXPECT_EQ(im.at("encodings"), nlohmann::json({"rgbm", "rgbd", "rgbe", "exr"}));
   EXPECT_EQ(im.at("layouts"), nlohmann::json({"cube", "equirect", "octahedral"}));
   EXPECT_EQ(im.at("rgbm_range"), kRgbmRange);
-  // (2 levels + irradiance) x 3 encodings x 3 layouts.
-  ASSERT_EQ(im.at("sets").size(), 27u);
+  // (2 levels + irradiance) x 4 encodings x 3 layouts.
+  ASSERT_EQ(im.at("sets").size(), 36u);
   std::set<std::string> listed;
   for (const auto& f : b.manifest.at("containers").at("files")) listed.insert(f.get<std::string>());
   std::size_t count = 0;
@@ -468,7 +468,11 @@ TEST(ImageOutputsBake, ManifestErrorsWithinTheEncodingsBounds) {
     const std::string what = set.at("encoding").get<std::string>() + " " +
                              set.at("layout").get<std::string>() + " " +
                              set.at("output").get<std::string>();
-    EXPECT_GT(q.at("rel_rms").get<double>(), 0.0) << what;
+    if (set.at("encoding") == "exr") {
+      EXPECT_EQ(q.at("rel_rms").get<double>(), 0.0) << what;  // float: no quantisation
+    } else {
+      EXPECT_GT(q.at("rel_rms").get<double>(), 0.0) << what;
+    }
     if (set.at("encoding") == "rgbe") {
       EXPECT_LE(q.at("rel_rms").get<double>(), rgbe_bound) << what;
       EXPECT_LE(q.at("max_rel").get<double>(), rgbe_bound) << what;
@@ -522,7 +526,7 @@ TEST(ImageOutputsBake, ThreejsLoadersDecodeRgbeAndRgbm) {
   };
   std::vector<Item> items;
   for (const auto& set : b.manifest.at("containers").at("images").at("sets")) {
-    if (set.at("encoding") == "rgbd") continue;
+    if (set.at("encoding") == "rgbd" || set.at("encoding") == "exr") continue;
     for (std::size_t k = 0; k < set.at("files").size(); ++k) {
       const std::string f = set.at("files")[k];
       const std::string out = b.dir->File(f + ".f32");
@@ -555,12 +559,14 @@ TEST(ImageOutputsBake, ThreejsLoadersDecodeRgbeAndRgbm) {
 }
 
 // OpenImageIO reads the RGBD PNGs (RGBA, unassociated alpha); the Babylon.js decoding written
-// here, rgb^2.2 / d, is within the encoder test's bound of the float image. OpenImageIO also
-// reads every .hdr with the size the manifest gives.
+// here, rgb^2.2 / d, is within the encoder test's bound of the float image. The float EXR images
+// are the float image (to the float rounding of sampling, 1e-6 relative: ExpectedImage sums in
+// double like the engine, in another order). OpenImageIO also reads every .hdr with the size
+// the manifest gives.
 TEST(ImageOutputsBake, OpenImageIoReadsRgbdPngAndHdr) {
   const Bake& b = Baked();
   ASSERT_FALSE(b.manifest.is_null());
-  int files = 0;
+  int files = 0, exr_files = 0;
   for (const auto& set : b.manifest.at("containers").at("images").at("sets")) {
     for (std::size_t k = 0; k < set.at("files").size(); ++k) {
       const std::string f = set.at("files")[k];
@@ -571,6 +577,19 @@ TEST(ImageOutputsBake, OpenImageIoReadsRgbdPngAndHdr) {
       const OIIO::ImageSpec& spec = in->spec();
       EXPECT_EQ(spec.width, set.at("width").get<int>()) << f;
       EXPECT_EQ(spec.height, set.at("height").get<int>()) << f;
+      if (set.at("encoding") == "exr") {
+        // float32: the float image exactly.
+        int w = 0, h = 0;
+        const std::vector<float> ref =
+            ExpectedImage(SourceCube(b, set), set.at("layout"), FaceOf(set, k), w, h);
+        std::vector<float> got(ref.size());
+        ASSERT_TRUE(in->read_image(0, 0, 0, 3, OIIO::TypeDesc::FLOAT, got.data())) << f;
+        ExpectDecoded(f, got, ref, [](const float* r) {
+          return 1e-6 * std::max({r[0], r[1], r[2]});  // the sampling's float rounding
+        });
+        ++exr_files;
+        continue;
+      }
       if (set.at("encoding") != "rgbd") continue;
       ASSERT_EQ(spec.nchannels, 4) << f;
       std::vector<std::uint8_t> px(static_cast<std::size_t>(spec.width) * spec.height * 4);
@@ -600,6 +619,7 @@ TEST(ImageOutputsBake, OpenImageIoReadsRgbdPngAndHdr) {
     }
   }
   EXPECT_EQ(files, 3 * (6 + 1 + 1));
+  EXPECT_EQ(exr_files, 3 * (6 + 1 + 1));
 }
 
 // --- the spec ---
@@ -617,7 +637,7 @@ std::string SpecError(const std::string& outputs) {
 
 TEST(ImageOutputsSpec, BadValuesNameTheirField) {
   const std::vector<std::pair<std::string, std::vector<std::string>>> cases = {
-      {R"({"image_encodings": ["rgbx"]})", {"outputs.image_encodings[0]", "rgbx"}},
+      {R"({"image_encodings": ["rgbx"]})", {"outputs.image_encodings[0]", "rgbx", "exr"}},
       {R"({"image_encodings": ["rgbm", ""]})", {"outputs.image_encodings[1]", "empty"}},
       {R"({"image_encodings": ["rgbe", "rgbe"]})", {"outputs.image_encodings[1]", "twice"}},
       {R"({"image_encodings": ["rgbe"], "image_layouts": ["sphere"]})",

@@ -9,6 +9,7 @@
 
 #include "engine/base/errors.h"
 #include "engine/containers/encoding_error.h"
+#include "engine/image/image.h"
 
 namespace probebake::engine {
 
@@ -311,6 +312,8 @@ std::string Extension(ImageEncoding e) {
       return ".rgbd.png";
     case ImageEncoding::kRgbe:
       return ".hdr";
+    case ImageEncoding::kExr:
+      return ".exr";
   }
   return "";
 }
@@ -325,8 +328,13 @@ struct Encoded {
 Encoded EncodeImage(const std::string& name, ImageEncoding e, double rgbm_range, int w, int h,
                     std::span<const float> rgb, std::int64_t& clamped) {
   const std::size_t n = static_cast<std::size_t>(w) * h;
-  std::vector<std::uint8_t> px(n * 4);
   Encoded out;
+  if (e == ImageEncoding::kExr) {
+    out.bytes = EncodeExr(w, h, rgb, PixelType::kFloat);
+    out.decoded.assign(rgb.begin(), rgb.end());
+    return out;
+  }
+  std::vector<std::uint8_t> px(n * 4);
   out.decoded.resize(n * 3);
   for (std::size_t t = 0; t < n; ++t) {
     const float* v = rgb.data() + 3 * t;
@@ -344,6 +352,8 @@ Encoded EncodeImage(const std::string& name, ImageEncoding e, double rgbm_range,
       case ImageEncoding::kRgbe:
         q = EncodeRgbe(v, clamped);
         d = DecodeRgbe(q.data());
+        break;
+      case ImageEncoding::kExr:
         break;
     }
     std::copy(q.begin(), q.end(), px.begin() + static_cast<std::ptrdiff_t>(4 * t));

@@ -6,6 +6,7 @@
 //                    EncodeRgbd: the glTF container's encoder); range 255
 //              rgbe  Radiance .hdr: RGBE, decoded = (m + 0.5) / 256 * 2^(e - 128), scanlines
 //                    run-length encoded as the format defines for widths 8..32767
+//              exr   OpenEXR float32 RGB (ZIP): the layout alone, no quantisation
 //   layouts    cube        six face images per output (_px _nx _py _ny _pz _nz), the faces of
 //                          the cube containers (their orientation preset applies)
 //              equirect    one 4S x 2S lat-long image in CONVENTIONS' mapping

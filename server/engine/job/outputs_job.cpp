@@ -34,6 +34,8 @@ std::string_view ImageEncodingName(ImageEncoding e) {
       return "rgbd";
     case ImageEncoding::kRgbe:
       return "rgbe";
+    case ImageEncoding::kExr:
+      return "exr";
   }
   return "?";
 }

@@ -35,7 +35,8 @@ enum class Ktx2Format { kRgba16f, kRgba32f };
 //   kRgbm: 8-bit RGBA PNG, value = rgb * a * range (three.js RGBMLoader's decoding, linear).
 //   kRgbd: 8-bit RGBA PNG, value = rgb^2.2 / d (Babylon.js RGBD, the glTF container's encoder).
 //   kRgbe: Radiance .hdr, RGBE with a shared exponent, run-length encoded scanlines.
-enum class ImageEncoding { kRgbm, kRgbd, kRgbe };
+//   kExr:  OpenEXR, float32 RGB: the layout without any quantisation.
+enum class ImageEncoding { kRgbm, kRgbd, kRgbe, kExr };
 
 // How a cube becomes images: six face images (kCube), one lat-long image of width 2H, H = 2S
 // (kEquirect, CONVENTIONS' mapping), or one octahedral square of side 2S (kOctahedral, pole +Y;
