@@ -622,6 +622,21 @@ TEST(ImageOutputsBake, OpenImageIoReadsRgbdPngAndHdr) {
   EXPECT_EQ(exr_files, 3 * (6 + 1 + 1));
 }
 
+// Images hold every level at its own size: three levels of face size 2 (more than the two mips
+// of a chain from 2) bake with images alone, where a mip-chain container would be a spec error.
+TEST(ImageOutputsBake, LevelsThatMakeNoChainStillWriteImages) {
+  testing::ScratchDir dir("image_outputs_no_chain");
+  testing::WriteExr(dir.File("probe.exr"), MakeProbe(), true);
+  const std::string spec = R"({"input": {"layout": "cube_stack"},
+      "specular": {"lobe": "ggx", "profile": "reference",
+                   "levels": [{"roughness": 0.0, "size": 2}, {"roughness": 0.5, "size": 2},
+                              {"roughness": 1.0, "size": 2}]},
+      "outputs": {"image_encodings": ["rgbe"], "image_layouts": ["equirect"]}})";
+  ASSERT_EQ(testing::RunBakeInProcess(dir.File("probe.exr"), spec, dir.File("out")), 0);
+  for (int l = 0; l < 3; ++l)
+    EXPECT_TRUE(fs::exists(dir.File("out/specular_" + std::to_string(l) + "_equirect.hdr"))) << l;
+}
+
 // --- the spec ---
 
 std::string SpecError(const std::string& outputs) {

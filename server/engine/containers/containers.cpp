@@ -195,7 +195,11 @@ nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out) {
   std::vector<const CubeMap*> levels;
   for (const SpecularLevelResult& l : result.specular) levels.push_back(&l.cube);
   const bool per_level = o.mip_chain == MipChain::kPerLevel;
-  const bool need_chain = !levels.empty() && (!per_level || o.Has(Container::kGltf));
+  // Only the cube containers hold a mip chain (the image outputs write each level at its size).
+  const bool chain_files =
+      o.Has(Container::kKtx2) || o.Has(Container::kDds) || o.Has(Container::kExrMip);
+  const bool need_chain =
+      !levels.empty() && ((chain_files && !per_level) || o.Has(Container::kGltf));
   std::vector<ChainMip> info;
   std::vector<CubeMap> chain;
   if (need_chain) chain = BuildMipChain(levels, "outputs.mip_chain", &info);
