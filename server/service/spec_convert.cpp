@@ -88,6 +88,61 @@ engine::OutputsJob ParseOutputs(const v1::OutputsSpec& spec) {
       "outputs.mip_chain", spec.mip_chain(),
       {{"resample", engine::MipChain::kResample}, {"per_level", engine::MipChain::kPerLevel}},
       engine::MipChain::kResample);
+  for (int i = 0; i < spec.image_encodings_size(); ++i) {
+    const std::string f = "outputs.image_encodings[" + std::to_string(i) + "]";
+    if (spec.image_encodings(i).empty())
+      Fail(f, "empty (one of \"rgbm\", \"rgbd\", \"rgbe\", \"exr\")");
+    const engine::ImageEncoding e =
+        Choose<engine::ImageEncoding>(f, spec.image_encodings(i),
+                                      {{"rgbm", engine::ImageEncoding::kRgbm},
+                                       {"rgbd", engine::ImageEncoding::kRgbd},
+                                       {"rgbe", engine::ImageEncoding::kRgbe},
+                                       {"exr", engine::ImageEncoding::kExr}},
+                                      engine::ImageEncoding::kRgbm);
+    if (std::find(out.image_encodings.begin(), out.image_encodings.end(), e) !=
+        out.image_encodings.end())
+      Fail(f, "\"" + spec.image_encodings(i) + "\" is listed twice");
+    out.image_encodings.push_back(e);
+  }
+  std::sort(out.image_encodings.begin(), out.image_encodings.end());
+  for (int i = 0; i < spec.image_layouts_size(); ++i) {
+    const std::string f = "outputs.image_layouts[" + std::to_string(i) + "]";
+    if (spec.image_layouts(i).empty())
+      Fail(f, "empty (one of \"cube\", \"equirect\", \"octahedral\")");
+    const engine::ImageLayout l =
+        Choose<engine::ImageLayout>(f, spec.image_layouts(i),
+                                    {{"cube", engine::ImageLayout::kCube},
+                                     {"equirect", engine::ImageLayout::kEquirect},
+                                     {"octahedral", engine::ImageLayout::kOctahedral}},
+                                    engine::ImageLayout::kCube);
+    if (std::find(out.image_layouts.begin(), out.image_layouts.end(), l) != out.image_layouts.end())
+      Fail(f, "\"" + spec.image_layouts(i) + "\" is listed twice");
+    out.image_layouts.push_back(l);
+  }
+  std::sort(out.image_layouts.begin(), out.image_layouts.end());
+  if (!out.image_layouts.empty() && out.image_encodings.empty()) {
+    Fail("outputs.image_layouts", "needs outputs.image_encodings (the layouts of which images?)");
+  }
+  if (!out.image_encodings.empty() && out.image_layouts.empty()) {
+    out.image_layouts.push_back(engine::ImageLayout::kCube);
+  }
+  if (spec.has_rgbm_range()) {
+    out.rgbm_range = CheckRange("outputs.rgbm_range", spec.rgbm_range(), 1, 65504);
+  }
+  out.orientation = Choose<engine::Orientation>("outputs.orientation", spec.orientation(),
+                                                {{"canonical", engine::Orientation::kCanonical},
+                                                 {"filament", engine::Orientation::kFilament},
+                                                 {"godot", engine::Orientation::kGodot},
+                                                 {"threejs", engine::Orientation::kThreejs},
+                                                 {"unity", engine::Orientation::kUnity},
+                                                 {"unreal", engine::Orientation::kUnreal}},
+                                                engine::Orientation::kCanonical);
+  out.mirror = Choose<engine::MirrorAxis>("outputs.mirror", spec.mirror(),
+                                          {{"none", engine::MirrorAxis::kNone},
+                                           {"x", engine::MirrorAxis::kX},
+                                           {"y", engine::MirrorAxis::kY},
+                                           {"z", engine::MirrorAxis::kZ}},
+                                          engine::MirrorAxis::kNone);
   return out;
 }
 
@@ -98,6 +153,27 @@ void CheckOutputsNeeds(const engine::Job& job) {
          "not written for a \"scene\": its planned levels are per-material level sets, not one mip "
          "chain (bake the levels `probebake plan` prints as an explicit \"specular\" section to get "
          "containers)");
+  }
+  if (!job.outputs->image_encodings.empty()) {
+    if (job.scene) {
+      Fail("outputs.image_encodings",
+           "not written for a \"scene\" (bake the planned levels as an explicit \"specular\" "
+           "section to get images)");
+    }
+    if (!job.specular && !job.irradiance) {
+      Fail("outputs.image_encodings", "needs `specular` or `irradiance`");
+    }
+  }
+  const engine::OutputsJob& o = *job.outputs;
+  const bool cube_images =
+      !o.image_encodings.empty() && std::find(o.image_layouts.begin(), o.image_layouts.end(),
+                                              engine::ImageLayout::kCube) != o.image_layouts.end();
+  if ((o.orientation != engine::Orientation::kCanonical || o.mirror != engine::MirrorAxis::kNone) &&
+      !o.Has(engine::Container::kKtx2) && !o.Has(engine::Container::kDds) && !cube_images) {
+    Fail(
+        o.orientation != engine::Orientation::kCanonical ? "outputs.orientation" : "outputs.mirror",
+        "orients the cube files (\"ktx2\", \"dds\", images with layout \"cube\"), and none is "
+        "requested (\"exr_mip\", \"gltf\" and the 2-D layouts keep their own orientation)");
   }
   for (const engine::Container c : job.outputs->containers) {
     const std::string f = "outputs.containers: \"" + std::string(engine::ContainerName(c)) + "\"";

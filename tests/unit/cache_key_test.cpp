@@ -51,7 +51,7 @@ std::string Key(const Job& job, const engine::EngineIdentity& id, const std::str
 // The documented encoding of FixedJob() on the probe "probe-bytes"; a change to it changes every
 // key, which must be deliberate (bump the "probebake.key/N" line).
 constexpr const char* kFixedText =
-    "probebake.key/4\n"
+    "probebake.key/5\n"
     "probe=sha256:9f9e034dee9ac622a438e61962bdc543292ba013cd520703a5a40a9ba3741bff\n"
     "engine=0.1.0\n"
     "kernels=aaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaaa\n"
@@ -87,11 +87,11 @@ TEST(CacheKey, FixedJobHasTheDocumentedTextAndKey) {
   const std::string text = engine::CanonicalKeyText(FixedJob(), digest, FixedIdentity());
   // The literal holds sha256("probe-bytes") as printed by `sha256sum`.
   std::string expected = kFixedText;
-  ASSERT_EQ(expected.find(digest), std::string("probebake.key/4\nprobe=").size());
+  ASSERT_EQ(expected.find(digest), std::string("probebake.key/5\nprobe=").size());
   EXPECT_EQ(text, expected);
   // SHA-256 of the text, computed once with `sha256sum` (a fixed string across runs/processes).
   EXPECT_EQ(Key(FixedJob(), FixedIdentity(), probe),
-            "f98e041283b348ed334ebed29a0658f9e5171d5599bea04e4691725a0991224a");
+            "47b0c249550bc33360d9a1379fd08c2bd1cc580d41b23110d2b803fe24fcb516");
 }
 
 TEST(CacheKey, EveryFieldThatChangesTheOutputChangesTheKey) {

@@ -14,15 +14,13 @@
 //     phase: its Y1-1, Y11, Y2-1, Y21 are the negatives of ours. So
 //       c_gltf(l, m) = (-1)^[m odd] * A_l * L_lm = (-1)^[m odd] * pi * (our E/pi form).
 //     Directions are glTF's world frame (right-handed, +Y up), which is ours: no rotation.
-#include <OpenImageIO/filesystem.h>
-#include <OpenImageIO/imageio.h>
-
 #include <cmath>
 #include <fstream>
 #include <numbers>
 
 #include "engine/base/errors.h"
 #include "engine/containers/containers.h"
+#include "engine/containers/image_outputs.h"
 #include "engine/result/bake_result.h"
 
 namespace probebake::engine {
@@ -45,26 +43,6 @@ std::array<std::array<double, 3>, 9> GltfIrradianceCoefficients(const ShCoeffici
   return out;
 }
 
-// RGBD as the extension's reference runtime packs it (Babylon.js toRGBD / fromRGBD, range 255):
-//   m = max(r, g, b); D = clamp(floor(max(255 / m, 1)) / 255, 0, 1);
-//   stored = (gamma(rgb * D), D) with gamma(x) = x^(1/2.2), each quantised to 8 bits;
-//   decoded = stored_rgb^2.2 / D.
-// D is a multiple of 1/255, so it is stored exactly; a value whose m exceeds 255 saturates
-// (D = 1/255 and rgb * D > 1 clamps to 1) and is counted.
-std::array<std::uint8_t, 4> EncodeRgbd(const float* rgb, std::int64_t& clamped) {
-  const double m = std::max({static_cast<double>(rgb[0]), static_cast<double>(rgb[1]),
-                             static_cast<double>(rgb[2]), 1e-30});
-  const double d = std::clamp(std::floor(std::max(255.0 / m, 1.0)) / 255.0, 1.0 / 255.0, 1.0);
-  if (m > 255.0) ++clamped;
-  std::array<std::uint8_t, 4> out{};
-  for (int c = 0; c < 3; ++c) {
-    const double v = std::clamp(static_cast<double>(rgb[c]) * d, 0.0, 1.0);
-    out[c] = static_cast<std::uint8_t>(std::lround(std::pow(v, 1.0 / 2.2) * 255.0));
-  }
-  out[3] = static_cast<std::uint8_t>(std::lround(d * 255.0));
-  return out;
-}
-
 namespace {
 
 void WriteRgbdPng(OutputFiles& files, const std::string& name, const CubeMap& cube, int face,
@@ -77,18 +55,7 @@ void WriteRgbdPng(OutputFiles& files, const std::string& name, const CubeMap& cu
       std::copy(e.begin(), e.end(), px.begin() + (static_cast<std::ptrdiff_t>(y) * s + x) * 4);
     }
   }
-  OIIO::ImageSpec spec(s, s, 4, OIIO::TypeDesc::UINT8);
-  // The alpha channel is D, not coverage: no (un)premultiplication on the way out.
-  spec.attribute("oiio:UnassociatedAlpha", 1);
-  std::vector<unsigned char> bytes;
-  OIIO::Filesystem::IOVecOutput proxy(bytes);
-  auto out = OIIO::ImageOutput::create("png");
-  if (!out || !out->set_ioproxy(&proxy) || !out->open(name, spec) ||
-      !out->write_image(OIIO::TypeDesc::UINT8, px.data()) || !out->close()) {
-    throw EngineError(ErrorCode::kInternal,
-                      name + ": PNG encoder: " + (out ? out->geterror() : std::string()));
-  }
-  files.Add(name, std::string(bytes.begin(), bytes.end()));
+  files.Add(name, EncodePngRgba8(name, s, s, px));
 }
 
 }  // namespace
