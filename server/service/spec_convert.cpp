@@ -175,6 +175,26 @@ void CheckOutputsNeeds(const engine::Job& job) {
         "orients the cube files (\"ktx2\", \"dds\", images with layout \"cube\"), and none is "
         "requested (\"exr_mip\", \"gltf\" and the 2-D layouts keep their own orientation)");
   }
+  // BC6H in DDS: Direct3D creates a block-compressed texture only with a top level whose sides are
+  // multiples of 4 (docs/containers.md, "BC6H"); mips below 4 in such a chain are allowed. The
+  // sizes known here are checked here; the ones Resolve derives, by WriteContainers.
+  if (o.Has(engine::Container::kDds) && o.dds_format == engine::Ktx2Format::kBc6h) {
+    const auto check = [](const std::string& field, int size) {
+      if (size % 4 != 0) {
+        Fail(field, std::to_string(size) +
+                        " is not a multiple of 4, which a BC6H DDS file (outputs.dds_format "
+                        "\"bc6h\") needs for its top level");
+      }
+    };
+    if (job.irradiance) check("irradiance.size", job.irradiance->size);
+    if (job.specular) {
+      const bool per_level = o.mip_chain == engine::MipChain::kPerLevel;
+      for (std::size_t i = 0; i < job.specular->levels.size() && (per_level || i == 0); ++i) {
+        if (job.specular->levels[i].size)
+          check("specular.levels[" + std::to_string(i) + "].size", *job.specular->levels[i].size);
+      }
+    }
+  }
   for (const engine::Container c : job.outputs->containers) {
     const std::string f = "outputs.containers: \"" + std::string(engine::ContainerName(c)) + "\"";
     switch (c) {

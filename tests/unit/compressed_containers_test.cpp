@@ -592,6 +592,58 @@ TEST(CompressedContainers, BadFormatsNameTheField) {
                   "outputs.ktx2_supercompression");
 }
 
+// A BC6H DDS file needs a top level whose size is a multiple of 4 (docs/containers.md, "In DDS"):
+// the spec check names the size field, and the mips below 4 of a chain from 16 stay allowed.
+TEST(CompressedContainers, Bc6hDdsNeedsTopLevelsOfMultiplesOfFour) {
+  const auto spec = [](const std::string& irradiance, const std::string& levels,
+                       const std::string& chain) {
+    return R"({"irradiance": {"size": )" + irradiance + R"(}, "specular": {"levels": )" + levels +
+           R"(}, "outputs": {"containers": ["dds"], "dds_format": "bc6h", "mip_chain": ")" + chain +
+           R"("}})";
+  };
+  const std::string chain16 = R"([{"roughness": 0, "size": 16}, {"roughness": 0.5, "size": 2},
+                                  {"roughness": 1, "size": 1}])";
+  EXPECT_NO_THROW((void)service::ToEngineJob(service::ParseSpecJson(spec("4", chain16, "resample"))));
+  ExpectSpecError(spec("2", chain16, "resample"), "irradiance.size");
+  ExpectSpecError(spec("6", chain16, "resample"), "irradiance.size");
+  ExpectSpecError(spec("4", chain16, "per_level"), "specular.levels[1].size");
+  ExpectSpecError(spec("4", R"([{"roughness": 0, "size": 6}, {"roughness": 1, "size": 2}])",
+                       "resample"),
+                  "specular.levels[0].size");
+  // The same sizes in KTX2 or in a rgba16f DDS are fine.
+  const std::string ktx2 = R"({"irradiance": {"size": 6}, "specular": {"levels": )" + chain16 +
+                           R"(}, "outputs": {"containers": ["ktx2", "dds"], "ktx2_format": "bc6h",
+                           "mip_chain": "per_level"}})";
+  EXPECT_NO_THROW((void)service::ToEngineJob(service::ParseSpecJson(ktx2)));
+}
+
+// A size known only at bake time (here a level whose size Resolve derives) is refused by
+// WriteContainers, naming outputs.dds_format, before any file is written.
+TEST(CompressedContainers, Bc6hDdsRefusesADerivedTopLevelNotAMultipleOfFour) {
+  for (const int size : {2, 6}) {
+    engine::BakeResult result;
+    engine::OutputsJob outputs;
+    outputs.containers = {engine::Container::kDds};
+    outputs.dds_format = engine::Ktx2Format::kBc6h;
+    result.job.outputs = outputs;
+    result.specular.push_back({CubeMap(size), {}, std::nullopt});
+    result.specular.push_back({CubeMap(1), {}, std::nullopt});
+    engine::OutputFiles out;
+    try {
+      (void)engine::WriteContainers(result, out);
+      ADD_FAILURE() << "accepted a level 0 of size " << size;
+    } catch (const engine::EngineError& e) {
+      EXPECT_EQ(e.code(), engine::ErrorCode::kInvalidSpec);
+      EXPECT_EQ(std::string(e.what()).rfind("outputs.dds_format", 0), 0u) << e.what();
+    }
+    EXPECT_TRUE(out.files().empty());
+    // The same chain in rgba16f is written.
+    result.job.outputs->dds_format = engine::Ktx2Format::kRgba16f;
+    engine::OutputFiles half_out;
+    EXPECT_NO_THROW((void)engine::WriteContainers(result, half_out)) << size;
+  }
+}
+
 TEST(CompressedContainers, FormatsAndSupercompressionAreInTheCacheKey) {
   const auto key = [](const std::string& outputs) {
     const std::string spec = std::string(R"({"sh": {"order": 3}, "specular": {"lobe": "ggx",

@@ -260,6 +260,21 @@ nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out) {
                           std::to_string(levels[0]->size) + "; EXT_lights_image_based)");
   }
 
+  // BC6H in DDS needs a top level whose sides are multiples of 4 (docs/containers.md, "BC6H"):
+  // the sizes CheckOutputsNeeds could not see (derived by Resolve) are checked here.
+  if (o.Has(Container::kDds) && o.dds_format == Ktx2Format::kBc6h) {
+    const auto check = [](const std::string& what, int size) {
+      if (size % 4 != 0) {
+        throw EngineError(ErrorCode::kInvalidSpec,
+                          "outputs.dds_format: \"bc6h\" needs top levels whose size is a multiple "
+                          "of 4, and " + what + " is " + std::to_string(size));
+      }
+    };
+    if (result.irradiance) check("the irradiance map", result.irradiance->size);
+    for (std::size_t i = 0; i < levels.size() && (per_level || i == 0); ++i)
+      check("specular level " + std::to_string(i), levels[i]->size);
+  }
+
   using Clock = std::chrono::steady_clock;
   const auto ms_since = [](Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
