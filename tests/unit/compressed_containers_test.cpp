@@ -702,5 +702,47 @@ TEST(CompressedContainers, EncodeTimeIsChargedInTheEstimate) {
   EXPECT_NEAR(seconds(F::kAstc4x4Hdr, F::kRgba16f, true) - half, texels / 2.5e5, 1e-6 * texels);
 }
 
+// With mip_chain "resample" the container files hold the chain from level 0, 6 max(1, S0 >> i)^2
+// texels for mip i, not the levels' own texels (docs/containers.md, "Cost"): levels of sizes
+// 1024, 1, 1, 1 make a chain of 6 (1024^2 + 512^2 + 256^2 + 128^2) = 8355840 texels, which BC6H
+// encodes at 1e5 texels/s; with "per_level" the files hold the levels, 6 (1024^2 + 3) texels.
+TEST(CompressedContainers, EncodeTimeIsChargedOnTheResampledChain) {
+  engine::ProbeShape shape;
+  shape.width = 4096;
+  shape.height = 2048;
+  shape.channels = 3;
+  shape.layout = engine::Layout::kLatLong;
+  shape.native_face = 1024;
+  shape.face_size = 1024;
+  const auto seconds = [&](engine::Ktx2Format fmt, engine::MipChain chain) {
+    engine::Job job;
+    job.specular = engine::SpecularJob{};
+    for (const int size : {1024, 1, 1, 1}) {
+      engine::SpecularLevelJob level;
+      level.roughness = size == 1024 ? 0.0 : 1.0;
+      level.size = size;
+      job.specular->levels.push_back(level);
+    }
+    engine::OutputsJob outputs;
+    outputs.containers = {engine::Container::kKtx2};
+    outputs.ktx2_format = fmt;
+    outputs.mip_chain = chain;
+    job.outputs = outputs;
+    for (const engine::CostItem& item : engine::EstimateJobCost(job, shape, false).items)
+      if (item.field == "outputs.containers") return item.seconds;
+    ADD_FAILURE() << "no outputs.containers item";
+    return 0.0;
+  };
+  using F = engine::Ktx2Format;
+  const double chain = 6.0 * (1024 * 1024 + 512 * 512 + 256 * 256 + 128 * 128);
+  const double levels = 6.0 * (1024 * 1024 + 3);
+  const auto extra = [&](engine::MipChain c) {
+    return seconds(F::kBc6h, c) - seconds(F::kRgba16f, c);
+  };
+  // The figures are sums of a few doubles: a relative 1e-9 leaves only their rounding.
+  EXPECT_NEAR(extra(engine::MipChain::kResample), chain / 1e5, 1e-9 * chain / 1e5);
+  EXPECT_NEAR(extra(engine::MipChain::kPerLevel), levels / 1e5, 1e-9 * levels / 1e5);
+}
+
 }  // namespace
 }  // namespace probebake

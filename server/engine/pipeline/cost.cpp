@@ -139,7 +139,24 @@ class Estimate {
     }
   }
 
-  void AddContainers(const OutputsJob& outputs) {
+  // The texels of the cube files: the irradiance map and the specular levels, or with mip_chain
+  // "resample" the chain they make, 6 max(1, S0 >> i)^2 for mip i (docs/containers.md, "Cost").
+  static double CubeFileTexels(const Job& job, int face_size) {
+    double texels = job.irradiance ? CubeTexels(job.irradiance->size) : 0.0;
+    if (!job.specular || job.specular->levels.empty()) return texels;
+    const std::vector<SpecularLevelJob>& levels = job.specular->levels;
+    const int s0 = levels[0].size.value_or(face_size);
+    const bool resample = job.outputs->mip_chain == MipChain::kResample;
+    for (std::size_t i = 0; i < levels.size(); ++i) {
+      texels += resample ? CubeTexels(std::max(1, s0 >> i))
+                         : CubeTexels(levels[i].size.value_or(face_size));
+    }
+    return texels;
+  }
+
+  void AddContainers(const Job& job) {
+    const OutputsJob& outputs = *job.outputs;
+    const double texels = CubeFileTexels(job, shape_.face_size);
     int repacks = 0;
     for (Container c : outputs.containers) repacks += c == Container::kShJson ? 0 : 1;
     double encode_seconds = 0.0;
@@ -149,20 +166,20 @@ class Estimate {
                                             : 0.0;
     };
     if (outputs.Has(Container::kKtx2) && rate(outputs.ktx2_format) > 0)
-      encode_seconds += output_texels_ / rate(outputs.ktx2_format);
+      encode_seconds += texels / rate(outputs.ktx2_format);
     if (outputs.Has(Container::kDds) && rate(outputs.dds_format) > 0)
-      encode_seconds += output_texels_ / rate(outputs.dds_format);
+      encode_seconds += texels / rate(outputs.dds_format);
     if (outputs.Has(Container::kKtx2) &&
         outputs.ktx2_supercompression == Ktx2Supercompression::kZstd)
-      encode_seconds += output_texels_ * kContainerBytesPerTexel / kZstdBytesPerSecond;
+      encode_seconds += texels * kContainerBytesPerTexel / kZstdBytesPerSecond;
     if (repacks > 0) {
-      Add("outputs.containers", output_texels_ * kContainerBytesPerTexel * repacks,
-          output_texels_ * kContainerBytesPerTexel * repacks / kEncodeBytesPerSecond +
+      Add("outputs.containers", texels * kContainerBytesPerTexel * repacks,
+          texels * kContainerBytesPerTexel * repacks / kEncodeBytesPerSecond +
               encode_seconds);
     }
     // An oriented copy of every output cube for the cube containers.
     if (outputs.orientation != Orientation::kCanonical || outputs.mirror != MirrorAxis::kNone)
-      Add("outputs.orientation", output_texels_ * kContainerBytesPerTexel, 0.0);
+      Add("outputs.orientation", texels * kContainerBytesPerTexel, 0.0);
     // Image outputs: per (encoding, layout) the image's pixels (a 2-D layout has 8/6 or 4/6 of
     // the cube's texels), each held as float, decoded and encoded bytes, and for 2-D layouts
     // sampled once and read back twice at the cube's texels (three passes).
@@ -258,12 +275,14 @@ JobCost EstimateJobCost(const Job& job, const ProbeShape& shape, bool opencl) {
       e.AddJob(sub, "scene: ");
     }
     for (const PlannedLut& lut : plan.luts) e.Add("scene: " + lut.model, static_cast<double>(lut.bytes), lut.estimated_ms / 1e3);
-  } else {
-    Job resolved = job;
+  }
+  // The containers are written from the resolved levels (a scene's outputs write no cube file).
+  Job resolved = job;
+  if (!job.scene) {
     Resolve(resolved, shape.face_size, opencl);
     e.AddJob(resolved, "");
   }
-  if (job.outputs) e.AddContainers(*job.outputs);
+  if (job.outputs) e.AddContainers(resolved);
   return e.Finish(job);
 }
 
