@@ -696,10 +696,12 @@ TEST(CompressedContainers, EncodeTimeIsChargedInTheEstimate) {
   using F = engine::Ktx2Format;
   const double texels = 6.0 * 1024 * 1024;
   const double half = seconds(F::kRgba16f, F::kRgba16f, true);
-  EXPECT_NEAR(seconds(F::kBc6h, F::kRgba16f, false) - seconds(F::kRgba16f, F::kRgba16f, false),
-              texels / 1e5, 1e-6 * texels);
-  EXPECT_NEAR(seconds(F::kBc6h, F::kBc6h, true) - half, 2 * texels / 1e5, 1e-6 * texels);
-  EXPECT_NEAR(seconds(F::kAstc4x4Hdr, F::kRgba16f, true) - half, texels / 2.5e5, 1e-6 * texels);
+  // The figures are sums of a few doubles: a relative 1e-9 leaves only their rounding.
+  const auto near = [](double v, double expected) { EXPECT_NEAR(v, expected, 1e-9 * expected); };
+  near(seconds(F::kBc6h, F::kRgba16f, false) - seconds(F::kRgba16f, F::kRgba16f, false),
+       texels / 1e5);
+  near(seconds(F::kBc6h, F::kBc6h, true) - half, 2 * texels / 1e5);
+  near(seconds(F::kAstc4x4Hdr, F::kRgba16f, true) - half, texels / 2.5e5);
 }
 
 // With mip_chain "resample" the container files hold the chain from level 0, 6 max(1, S0 >> i)^2
