@@ -597,21 +597,24 @@ TEST(CompressedContainers, BadFormatsNameTheField) {
 TEST(CompressedContainers, Bc6hDdsNeedsTopLevelsOfMultiplesOfFour) {
   const auto spec = [](const std::string& irradiance, const std::string& levels,
                        const std::string& chain) {
-    return R"({"irradiance": {"size": )" + irradiance + R"(}, "specular": {"levels": )" + levels +
+    return R"({"irradiance": {"size": )" + irradiance +
+           R"(}, "specular": {"lobe": "ggx", "levels": )" + levels +
            R"(}, "outputs": {"containers": ["dds"], "dds_format": "bc6h", "mip_chain": ")" + chain +
            R"("}})";
   };
   const std::string chain16 = R"([{"roughness": 0, "size": 16}, {"roughness": 0.5, "size": 2},
                                   {"roughness": 1, "size": 1}])";
-  EXPECT_NO_THROW((void)service::ToEngineJob(service::ParseSpecJson(spec("4", chain16, "resample"))));
+  EXPECT_NO_THROW(
+      (void)service::ToEngineJob(service::ParseSpecJson(spec("4", chain16, "resample"))));
   ExpectSpecError(spec("2", chain16, "resample"), "irradiance.size");
   ExpectSpecError(spec("6", chain16, "resample"), "irradiance.size");
   ExpectSpecError(spec("4", chain16, "per_level"), "specular.levels[1].size");
-  ExpectSpecError(spec("4", R"([{"roughness": 0, "size": 6}, {"roughness": 1, "size": 2}])",
-                       "resample"),
-                  "specular.levels[0].size");
+  ExpectSpecError(
+      spec("4", R"([{"roughness": 0, "size": 6}, {"roughness": 1, "size": 2}])", "resample"),
+      "specular.levels[0].size");
   // The same sizes in KTX2 or in a rgba16f DDS are fine.
-  const std::string ktx2 = R"({"irradiance": {"size": 6}, "specular": {"levels": )" + chain16 +
+  const std::string ktx2 = R"({"irradiance": {"size": 6}, "specular": {"lobe": "ggx", "levels": )" +
+                           chain16 +
                            R"(}, "outputs": {"containers": ["ktx2", "dds"], "ktx2_format": "bc6h",
                            "mip_chain": "per_level"}})";
   EXPECT_NO_THROW((void)service::ToEngineJob(service::ParseSpecJson(ktx2)));
