@@ -669,7 +669,8 @@ TEST(CompressedContainers, FormatsAndSupercompressionAreInTheCacheKey) {
 
 // The admission estimate charges the block formats their encode rate (docs/containers.md,
 // "Cost"): a face-1024 mirror level in BC6H is 6 x 1024^2 texels at 1e5 texels/s, 62.9 s more
-// than the same level in rgba16f; in both containers twice that; ASTC at 2.5e5 texels/s.
+// than the same level in rgba16f; in both containers the same (one encode serves both files), and
+// twice that with BC6H in DDS and ASTC (at 2.5e5 texels/s) in KTX2.
 TEST(CompressedContainers, EncodeTimeIsChargedInTheEstimate) {
   engine::ProbeShape shape;
   shape.width = 4096;
@@ -703,7 +704,8 @@ TEST(CompressedContainers, EncodeTimeIsChargedInTheEstimate) {
   const auto near = [](double v, double expected) { EXPECT_NEAR(v, expected, 1e-9 * expected); };
   near(seconds(F::kBc6h, F::kRgba16f, false) - seconds(F::kRgba16f, F::kRgba16f, false),
        texels / 1e5);
-  near(seconds(F::kBc6h, F::kBc6h, true) - half, 2 * texels / 1e5);
+  near(seconds(F::kBc6h, F::kBc6h, true) - half, texels / 1e5);
+  near(seconds(F::kAstc4x4Hdr, F::kBc6h, true) - half, texels / 1e5 + texels / 2.5e5);
   near(seconds(F::kAstc4x4Hdr, F::kRgba16f, true) - half, texels / 2.5e5);
 }
 

@@ -15,7 +15,7 @@ namespace probebake::engine::containers_internal {
 
 class ByteWriter {
  public:
-  void U8(std::uint8_t v) { bytes_.push_back(v); }
+  void U8(std::uint8_t v) { bytes_.push_back(static_cast<char>(v)); }
   void U16(std::uint16_t v) {
     for (int i = 0; i < 2; ++i) U8(static_cast<std::uint8_t>(v >> (8 * i)));
   }
@@ -30,26 +30,24 @@ class ByteWriter {
     std::memcpy(&u, &v, 4);
     U32(u);
   }
-  void Bytes(const void* p, std::size_t n) {
-    const auto* b = static_cast<const std::uint8_t*>(p);
-    bytes_.insert(bytes_.end(), b, b + n);
-  }
+  void Bytes(const void* p, std::size_t n) { bytes_.append(static_cast<const char*>(p), n); }
   void PadTo(std::size_t alignment) {
     while (bytes_.size() % alignment != 0) U8(0);
   }
   // Overwrites a field written earlier (offsets known only later).
   void PatchU32(std::size_t at, std::uint32_t v) {
-    for (int i = 0; i < 4; ++i) bytes_[at + i] = static_cast<std::uint8_t>(v >> (8 * i));
+    for (int i = 0; i < 4; ++i) bytes_[at + i] = static_cast<char>(v >> (8 * i));
   }
   void PatchU64(std::size_t at, std::uint64_t v) {
-    for (int i = 0; i < 8; ++i) bytes_[at + i] = static_cast<std::uint8_t>(v >> (8 * i));
+    for (int i = 0; i < 8; ++i) bytes_[at + i] = static_cast<char>(v >> (8 * i));
   }
   std::size_t size() const { return bytes_.size(); }
 
-  std::string str() const { return std::string(bytes_.begin(), bytes_.end()); }
+  // The bytes written, moved out (the writer is empty afterwards).
+  std::string Take() { return std::move(bytes_); }
 
  private:
-  std::vector<std::uint8_t> bytes_;
+  std::string bytes_;
 };
 
 }  // namespace probebake::engine::containers_internal

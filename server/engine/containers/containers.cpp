@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <string>
 
 #include "engine/base/errors.h"
@@ -267,7 +268,8 @@ nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out) {
       if (size % 4 != 0) {
         throw EngineError(ErrorCode::kInvalidSpec,
                           "outputs.dds_format: \"bc6h\" needs top levels whose size is a multiple "
-                          "of 4, and " + what + " is " + std::to_string(size));
+                          "of 4, and " +
+                              what + " is " + std::to_string(size));
       }
     };
     if (result.irradiance) check("the irradiance map", result.irradiance->size);
@@ -279,6 +281,11 @@ nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out) {
   const auto ms_since = [](Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   };
+  // KTX2 and DDS in one format write the same encoded mips (docs/containers.md, "Cost"): each
+  // file is encoded once, the KTX2 writer keeps it and the DDS writer takes it.
+  const bool share =
+      o.Has(Container::kKtx2) && o.Has(Container::kDds) && o.ktx2_format == o.dds_format;
+  std::map<const CubeMap*, EncodedCube> shared;
   if (o.Has(Container::kKtx2)) {
     const Clock::time_point t0 = Clock::now();
     const Ktx2Format fmt = o.ktx2_format;
@@ -286,8 +293,11 @@ nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out) {
     nlohmann::json j = WriteCubeFiles(
         cubes, out, "specular", "irradiance", ".ktx2", per_level, fmt != Ktx2Format::kRgba32f,
         cube_chain, info, files,
-        [fmt, sc](OutputFiles& sink, const std::string& name, std::span<const CubeMap> mips) {
-          return WriteKtx2Cube(sink, name, mips, fmt, sc);
+        [&](OutputFiles& sink, const std::string& name, std::span<const CubeMap> mips) {
+          EncodedCube e = EncodeCubeFile(name, mips, fmt, "KTX2");
+          CubeFileStats stats = WriteKtx2Cube(sink, name, e, sc);
+          if (share) shared.emplace(mips.data(), std::move(e));
+          return stats;
         });
     j["format"] = Ktx2FormatName(fmt);
     j["vk_format"] = VkFormatName(fmt);
@@ -301,8 +311,10 @@ nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out) {
     nlohmann::json j = WriteCubeFiles(
         cubes, out, "specular", "irradiance", ".dds", per_level, fmt != Ktx2Format::kRgba32f,
         cube_chain, info, files,
-        [fmt](OutputFiles& sink, const std::string& name, std::span<const CubeMap> mips) {
-          return WriteDdsCube(sink, name, mips, fmt);
+        [&](OutputFiles& sink, const std::string& name, std::span<const CubeMap> mips) {
+          auto node = shared.extract(mips.data());
+          if (node) return WriteDdsCube(sink, name, node.mapped());
+          return WriteDdsCube(sink, name, EncodeCubeFile(name, mips, fmt, "DDS"));
         });
     j["format"] = Ktx2FormatName(fmt);
     j["dxgi_format"] = DxgiFormatName(fmt);

@@ -63,7 +63,8 @@ std::uint16_t ToHalfClamped(float v, std::int64_t& clamped);
 void CheckMipChain(const std::string& path, std::span<const CubeMap> mips, const char* container);
 
 // One mip in a texel format: its six faces' bytes (+X ... -Z; each face row-major from its top
-// row, or its 4x4 blocks in row-major block order) and the cube a reader decodes from them.
+// row, or its 4x4 blocks in row-major block order) and the cube a reader decodes from them
+// (left empty for rgba32f, whose decode is the mip itself).
 struct EncodedMip {
   std::vector<std::string> faces;
   CubeMap decoded;
@@ -80,17 +81,30 @@ struct CubeFileStats {
   std::uint64_t bytes = 0;
 };
 
-// KTX 2.0 cube (faceCount 6, levelCount = mips.size(), mips[0] the largest) in `format` (RGBA,
-// alpha 1, for the uncompressed formats), each level zstd-compressed on its own with
-// `supercompression` kZstd (docs/containers.md).
-CubeFileStats WriteKtx2Cube(OutputFiles& out, const std::string& name,
-                            std::span<const CubeMap> mips, Ktx2Format format,
+// One cube file's mips in one texel format, what the KTX2 and DDS writers write: per mip its six
+// faces' bytes, and its half clamp count and encoding errors (`stats.bytes` is the writer's).
+struct EncodedCube {
+  Ktx2Format format = Ktx2Format::kRgba16f;
+  int size = 0;                                // mip 0's face size
+  std::vector<std::vector<std::string>> mips;  // [mip][face], mip 0 the largest
+  CubeFileStats stats;
+};
+
+// Encodes a halving chain (checked as CheckMipChain does, naming `path` and `container`) mip by
+// mip; each mip's error is measured as soon as it is encoded and its decoded copy dropped, so
+// only the encoded bytes are held.
+EncodedCube EncodeCubeFile(const std::string& path, std::span<const CubeMap> mips,
+                           Ktx2Format format, const char* container);
+
+// KTX 2.0 cube (faceCount 6, levelCount = the mips, mip 0 the largest) in the cube's format
+// (RGBA, alpha 1, for the uncompressed formats), each level zstd-compressed on its own with
+// `supercompression` kZstd (docs/containers.md). Returns the cube's stats with the file's bytes.
+CubeFileStats WriteKtx2Cube(OutputFiles& out, const std::string& name, const EncodedCube& cube,
                             Ktx2Supercompression supercompression = Ktx2Supercompression::kNone);
 
 // DDS cube (DX10 header, DXGI_FORMAT_R16G16B16A16_FLOAT, R32G32B32A32_FLOAT or BC6H_UF16, all
-// six faces, mips[0] the largest).
-CubeFileStats WriteDdsCube(OutputFiles& out, const std::string& name, std::span<const CubeMap> mips,
-                           Ktx2Format format = Ktx2Format::kRgba16f);
+// six faces, mip 0 the largest). Returns the cube's stats with the file's bytes.
+CubeFileStats WriteDdsCube(OutputFiles& out, const std::string& name, const EncodedCube& cube);
 
 // The Vulkan and DXGI names of a format ("" for a format DDS does not hold).
 const char* VkFormatName(Ktx2Format format);

@@ -46,13 +46,12 @@ std::uint32_t FourCc(const char (&s)[5]) {
 
 }  // namespace
 
-CubeFileStats WriteDdsCube(OutputFiles& out, const std::string& name, std::span<const CubeMap> mips,
-                           Ktx2Format format) {
-  CheckMipChain(name, mips, "DDS");
+CubeFileStats WriteDdsCube(OutputFiles& out, const std::string& name, const EncodedCube& cube) {
+  const Ktx2Format format = cube.format;
   if (format == Ktx2Format::kAstc4x4Hdr) {
     throw EngineError(ErrorCode::kInternal, name + ": DDS does not hold ASTC");
   }
-  const int s0 = mips[0].size;
+  const int s0 = cube.size;
   const auto size = static_cast<std::uint32_t>(s0);
   const bool bc6h = format == Ktx2Format::kBc6h;
   std::uint32_t pitch = size * (format == Ktx2Format::kRgba16f ? 8u : 16u);
@@ -67,14 +66,15 @@ CubeFileStats WriteDdsCube(OutputFiles& out, const std::string& name, std::span<
   w.U32(size);                                     // dwWidth
   w.U32(pitch);                                    // dwPitchOrLinearSize (mip 0, see above)
   w.U32(0);                                        // dwDepth
-  w.U32(static_cast<std::uint32_t>(mips.size()));  // dwMipMapCount
+  w.U32(static_cast<std::uint32_t>(cube.mips.size()));  // dwMipMapCount
   for (int i = 0; i < 11; ++i) w.U32(0);           // dwReserved1
   // DDS_PIXELFORMAT
   w.U32(32);
   w.U32(kDdpfFourCc);
   w.U32(FourCc("DX10"));
   for (int i = 0; i < 5; ++i) w.U32(0);  // dwRGBBitCount, R/G/B/A masks
-  w.U32(kDdsCapsComplex | kDdsCapsTexture | (mips.size() > 1 ? kDdsCapsMipMap : 0u));  // dwCaps
+  w.U32(kDdsCapsComplex | kDdsCapsTexture |
+        (cube.mips.size() > 1 ? kDdsCapsMipMap : 0u));                                 // dwCaps
   w.U32(kDdsCaps2Cubemap | kDdsCaps2AllFaces);                                         // dwCaps2
   w.U32(0);                                                                            // dwCaps3
   w.U32(0);                                                                            // dwCaps4
@@ -87,20 +87,11 @@ CubeFileStats WriteDdsCube(OutputFiles& out, const std::string& name, std::span<
   w.U32(kDdsResourceMiscTextureCube);
   w.U32(1);  // arraySize: one cube
   w.U32(0);  // miscFlags2: DDS_ALPHA_MODE_UNKNOWN
-  CubeFileStats stats;
-  EncodingErrorSum sum;
-  std::vector<EncodedMip> encoded;
-  for (const CubeMap& cube : mips) {
-    encoded.push_back(EncodeMip(cube, format));
-    stats.half_clamped += encoded.back().half_clamped;
-    stats.mip_errors.push_back(MeasureCubeEncodingError(cube, encoded.back().decoded));
-    sum.AddCube(cube, encoded.back().decoded);
-  }
-  stats.error = sum.Result();
   for (int f = 0; f < kFaceCount; ++f)
-    for (const EncodedMip& m : encoded) w.Bytes(m.faces[f].data(), m.faces[f].size());
+    for (const std::vector<std::string>& m : cube.mips) w.Bytes(m[f].data(), m[f].size());
+  CubeFileStats stats = cube.stats;
   stats.bytes = w.size();
-  out.Add(name, w.str());
+  out.Add(name, w.Take());
   return stats;
 }
 

@@ -114,17 +114,16 @@ void WriteKeyValue(containers_internal::ByteWriter& w, const std::string& key,
 
 }  // namespace
 
-CubeFileStats WriteKtx2Cube(OutputFiles& out, const std::string& name,
-                            std::span<const CubeMap> mips, Ktx2Format format,
+CubeFileStats WriteKtx2Cube(OutputFiles& out, const std::string& name, const EncodedCube& cube,
                             Ktx2Supercompression supercompression) {
-  CheckMipChain(name, mips, "KTX2");
-  const int s0 = mips[0].size;
+  const Ktx2Format format = cube.format;
+  const int s0 = cube.size;
   const bool block = format == Ktx2Format::kBc6h || format == Ktx2Format::kAstc4x4Hdr;
   const bool zstd = supercompression == Ktx2Supercompression::kZstd;
   const std::uint32_t channel_bits = format == Ktx2Format::kRgba16f ? 16 : 32;
   const std::uint32_t texel_bytes = block ? 16 : channel_bits / 8 * 4;
   const std::size_t alignment = zstd ? 1 : std::lcm<std::size_t>(texel_bytes, 4);
-  const auto level_count = static_cast<std::uint32_t>(mips.size());
+  const auto level_count = static_cast<std::uint32_t>(cube.mips.size());
 
   containers_internal::ByteWriter w;
   w.Bytes(kIdentifier, sizeof kIdentifier);
@@ -162,23 +161,17 @@ CubeFileStats WriteKtx2Cube(OutputFiles& out, const std::string& name,
   w.PatchU32(index_at + 8, static_cast<std::uint32_t>(kvd_at));
   w.PatchU32(index_at + 12, static_cast<std::uint32_t>(kvd_end - kvd_at));
 
-  CubeFileStats stats;
-  stats.mip_errors.resize(mips.size());
-  EncodingErrorSum sum;
-  std::vector<EncodedMip> encoded(mips.size());
-  for (std::size_t l = 0; l < mips.size(); ++l) {
-    encoded[l] = EncodeMip(mips[l], format);
-    stats.half_clamped += encoded[l].half_clamped;
-    stats.mip_errors[l] = MeasureCubeEncodingError(mips[l], encoded[l].decoded);
-    sum.AddCube(mips[l], encoded[l].decoded);
-  }
-  stats.error = sum.Result();
-  for (std::size_t l = mips.size(); l-- > 0;) {
-    std::string level;
-    for (const std::string& face : encoded[l].faces) level += face;
+  for (std::size_t l = cube.mips.size(); l-- > 0;) {
+    const std::vector<std::string>& faces = cube.mips[l];
+    std::size_t level_bytes = 0;
+    for (const std::string& face : faces) level_bytes += face.size();
     w.PadTo(alignment);  // mipPadding
     const std::size_t at = w.size();
     if (zstd) {
+      // One frame per level: the level's faces in one buffer (one level at a time).
+      std::string level;
+      level.reserve(level_bytes);
+      for (const std::string& face : faces) level += face;
       std::string packed(ZSTD_compressBound(level.size()), '\0');
       const std::size_t n =
           ZSTD_compress(packed.data(), packed.size(), level.data(), level.size(), kZstdLevel);
@@ -188,14 +181,15 @@ CubeFileStats WriteKtx2Cube(OutputFiles& out, const std::string& name,
       }
       w.Bytes(packed.data(), n);
     } else {
-      w.Bytes(level.data(), level.size());
+      for (const std::string& face : faces) w.Bytes(face.data(), face.size());
     }
     w.PatchU64(level_index_at + 24 * l + 0, at);
     w.PatchU64(level_index_at + 24 * l + 8, w.size() - at);
-    w.PatchU64(level_index_at + 24 * l + 16, level.size());  // uncompressedByteLength
+    w.PatchU64(level_index_at + 24 * l + 16, level_bytes);  // uncompressedByteLength
   }
+  CubeFileStats stats = cube.stats;
   stats.bytes = w.size();
-  out.Add(name, w.str());
+  out.Add(name, w.Take());
   return stats;
 }
 

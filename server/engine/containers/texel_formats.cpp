@@ -94,13 +94,13 @@ std::string EncodeAstcFace(astcenc_context* ctx, const float* rgb, int size, flo
 
 EncodedMip EncodeMip(const CubeMap& cube, Ktx2Format format) {
   EncodedMip m;
-  m.decoded = CubeMap(cube.size);
+  if (format != Ktx2Format::kRgba32f) m.decoded = CubeMap(cube.size);
   const std::size_t face_texels = static_cast<std::size_t>(cube.size) * cube.size;
   std::unique_ptr<astcenc_context, AstcContextFree> astc;
   if (format == Ktx2Format::kAstc4x4Hdr) astc = AstcContext();
   for (int f = 0; f < kFaceCount; ++f) {
     const float* src = &cube.texels[f * face_texels * 3];
-    float* dec = &m.decoded.texels[f * face_texels * 3];
+    float* dec = m.decoded.texels.empty() ? nullptr : &m.decoded.texels[f * face_texels * 3];
     std::string bytes;
     switch (format) {
       case Ktx2Format::kRgba16f:
@@ -117,7 +117,6 @@ EncodedMip EncodeMip(const CubeMap& cube, Ktx2Format format) {
       case Ktx2Format::kRgba32f:
         bytes.reserve(face_texels * 16);
         for (std::size_t k = 0; k < face_texels * 3; ++k) {
-          dec[k] = src[k];
           Put32(bytes, src[k]);
           if (k % 3 == 2) Put32(bytes, 1.0f);
         }
@@ -136,6 +135,26 @@ EncodedMip EncodeMip(const CubeMap& cube, Ktx2Format format) {
     m.faces.push_back(std::move(bytes));
   }
   return m;
+}
+
+EncodedCube EncodeCubeFile(const std::string& path, std::span<const CubeMap> mips,
+                           Ktx2Format format, const char* container) {
+  CheckMipChain(path, mips, container);
+  EncodedCube e;
+  e.format = format;
+  e.size = mips[0].size;
+  EncodingErrorSum sum;
+  for (const CubeMap& cube : mips) {
+    EncodedMip m = EncodeMip(cube, format);
+    // rgba32f stores the floats themselves: the decode is the mip (error 0).
+    const CubeMap& decoded = format == Ktx2Format::kRgba32f ? cube : m.decoded;
+    e.stats.half_clamped += m.half_clamped;
+    e.stats.mip_errors.push_back(MeasureCubeEncodingError(cube, decoded));
+    sum.AddCube(cube, decoded);
+    e.mips.push_back(std::move(m.faces));
+  }
+  e.stats.error = sum.Result();
+  return e;
 }
 
 }  // namespace probebake::engine

@@ -167,15 +167,24 @@ class Estimate {
     };
     if (outputs.Has(Container::kKtx2) && rate(outputs.ktx2_format) > 0)
       encode_seconds += texels / rate(outputs.ktx2_format);
-    if (outputs.Has(Container::kDds) && rate(outputs.dds_format) > 0)
+    // KTX2 and DDS in one format share one encode (containers.cpp WriteContainers).
+    const bool shared = outputs.Has(Container::kKtx2) && outputs.Has(Container::kDds) &&
+                        outputs.ktx2_format == outputs.dds_format;
+    if (outputs.Has(Container::kDds) && rate(outputs.dds_format) > 0 && !shared)
       encode_seconds += texels / rate(outputs.dds_format);
     if (outputs.Has(Container::kKtx2) &&
         outputs.ktx2_supercompression == Ktx2Supercompression::kZstd)
       encode_seconds += texels * kContainerBytesPerTexel / kZstdBytesPerSecond;
     if (repacks > 0) {
       Add("outputs.containers", texels * kContainerBytesPerTexel * repacks,
-          texels * kContainerBytesPerTexel * repacks / kEncodeBytesPerSecond +
-              encode_seconds);
+          texels * kContainerBytesPerTexel * repacks / kEncodeBytesPerSecond + encode_seconds);
+    }
+    // While a KTX2 or DDS file is written: its encoded mips (at most kContainerBytesPerTexel), the
+    // decoded copy of one mip (kCubeBytesPerTexel, at most the chain) and, when KTX2 and DDS share
+    // one encode, the KTX2 files' encoded mips kept for DDS. The file's bytes are the item above.
+    if (outputs.Has(Container::kKtx2) || outputs.Has(Container::kDds)) {
+      Transient("outputs.containers",
+                texels * ((shared ? 2.0 : 1.0) * kContainerBytesPerTexel + kCubeBytesPerTexel));
     }
     // An oriented copy of every output cube for the cube containers.
     if (outputs.orientation != Orientation::kCanonical || outputs.mirror != MirrorAxis::kNone)
