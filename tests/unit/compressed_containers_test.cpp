@@ -170,9 +170,27 @@ TEST(Bc6h, ConstantBlocksAreExact) {
 // spanning D = 1024 half steps (one octave) in red: the one-region mode 11 alone, endpoints at
 // the ramp's ends, is within D * 2.5 / 64 = 40 of every texel (the 4-bit weights are at most 5/64
 // apart) plus the endpoints' quantisation (10 bits: a step of 64 unquantised = 31 decoded, half
-// of it 15.5) plus 1 for the decoder's two roundings: 57 half steps. The encoder, which tries
-// that mode among others and keeps the nearest, must be within it.
+// of it 15.5) plus 1 for the decoder's two roundings: 57 half steps. That bound is the mode-11
+// fit's (EncodeBlockInOneRegionMode); the encoder, which keeps the candidate of least squared
+// error of the decoded values (bc6h.h), is not bound per texel by it, only in squared error by
+// the mode-11 block.
 TEST(Bc6h, RampIsWithinTheOneRegionBound) {
+  // The squared error of a block's decoded values against the half values, summed as the encoder
+  // sums it (per texel over the channels, then over the texels).
+  const auto squared_error = [](const bc6h::Block& block, const float* rgb) {
+    float out[48];
+    bc6h::DecodeBlock(block, std::span<float, 48>(out, 48));
+    double total = 0;
+    for (int t = 0; t < 16; ++t) {
+      double e = 0;
+      for (int c = 0; c < 3; ++c) {
+        const double d = static_cast<double>(out[3 * t + c]) - rgb[3 * t + c];
+        e += d * d;
+      }
+      total += e;
+    }
+    return total;
+  };
   for (int start : {0x2000, 0x3000, 0x3C00, 0x5000, 0x7000}) {
     const double span[3] = {1024.0, 512.0, 256.0};
     float rgb[48];
@@ -185,11 +203,14 @@ TEST(Bc6h, RampIsWithinTheOneRegionBound) {
         rgb[3 * t + c] = HalfValue(bits);
       }
     }
+    const std::span<const float, 48> in(rgb, 48);
+    const bc6h::Block mode11 = bc6h::EncodeBlockInOneRegionMode(in, 11);
+    EXPECT_EQ(mode11[0] & 0x1F, 3) << start;  // mode 11's code
     float out[48];
     std::uint16_t bits[48];
-    bc6h::DecodeBlock(bc6h::EncodeBlock(std::span<const float, 48>(rgb, 48)),
-                      std::span<float, 48>(out, 48), bits);
+    bc6h::DecodeBlock(mode11, std::span<float, 48>(out, 48), bits);
     for (int k = 0; k < 48; ++k) EXPECT_LE(std::abs(bits[k] - want[k]), 57.0) << start << " " << k;
+    EXPECT_LE(squared_error(bc6h::EncodeBlock(in), rgb), squared_error(mode11, rgb)) << start;
   }
 }
 

@@ -413,9 +413,8 @@ void TryMode(const Target& t, int mode, int partition, const double axis[2][2][3
   }
 }
 
-}  // namespace
-
-Block EncodeBlock(std::span<const float, 48> rgb) {
+// The 16 texels as the encoder fits them.
+Target MakeTarget(std::span<const float, 48> rgb) {
   Target t;
   for (int i = 0; i < 16; ++i) {
     for (int c = 0; c < 3; ++c) {
@@ -428,11 +427,30 @@ Block EncodeBlock(std::span<const float, 48> rgb) {
       t.u[i][c] = (t.h[i][c] + 0.5) * 64.0 / 31.0;
     }
   }
-  Candidate best;
-  // One region: modes 11-14 on the principal axis of all 16 texels.
+  return t;
+}
+
+// The one-region modes (kModes[first_mode] ... kModes[last_mode], 10 to 13 = modes 11-14) on
+// the principal axis of all 16 texels, into `best`.
+void TryOneRegionModes(const Target& t, int first_mode, int last_mode, Candidate& best) {
   double axis[2][2][3] = {};
   FitAxis(t, 0xFFFF, axis[0][0], axis[0][1]);
-  for (int mode = 10; mode < 14; ++mode) TryMode(t, mode, 0, axis, best);
+  for (int mode = first_mode; mode <= last_mode; ++mode) TryMode(t, mode, 0, axis, best);
+}
+
+}  // namespace
+
+Block EncodeBlockInOneRegionMode(std::span<const float, 48> rgb, int mode) {
+  const int m = std::clamp(mode, 11, 14) - 1;
+  Candidate best;
+  TryOneRegionModes(MakeTarget(rgb), m, m, best);
+  return Pack(best);
+}
+
+Block EncodeBlock(std::span<const float, 48> rgb) {
+  const Target t = MakeTarget(rgb);
+  Candidate best;
+  TryOneRegionModes(t, 10, 13, best);
   if (best.error == 0) return Pack(best);
   // Two regions: the partitions ranked by their texels' squared distance from each region's
   // axis; the four nearest get every two-region mode.

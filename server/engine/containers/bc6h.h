@@ -21,6 +21,10 @@ using Block = std::array<std::uint8_t, 16>;
 // values are nearest in the half-bit domain is kept.
 Block EncodeBlock(std::span<const float, 48> rgb);
 
+// EncodeBlock's fit in one one-region mode only, `mode` 11 to 14 as the D3D specification numbers
+// them (clamped to that range): what the tests bound by the mode's own precision.
+Block EncodeBlockInOneRegionMode(std::span<const float, 48> rgb, int mode);
+
 // Decodes one block into 16 RGB triples (the values a conforming decoder returns; reserved
 // modes decode to 0). `half_bits`, when given, receives the 48 half bit patterns.
 void DecodeBlock(const Block& block, std::span<float, 48> rgb, std::uint16_t* half_bits = nullptr);
