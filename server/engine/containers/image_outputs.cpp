@@ -163,6 +163,22 @@ std::string EncodePngRgba8(const std::string& name, int width, int height,
   return std::string(bytes.begin(), bytes.end());
 }
 
+namespace {
+
+// The octahedron point under the image point (x, y) of a w x h octahedral image (docs/layouts.md):
+// (u, v) in [-1, 1]^2, +X right, +Z down, +Y at the centre, the outer triangles folded onto the
+// lower half (y < 0). Its direction is the point normalised; |p| gives the pixel's solid angle.
+glm::dvec3 OctahedronPoint(double x, double y, int w, int h) {
+  const double u = 2.0 * (x + 0.5) / w - 1.0;
+  const double v = 2.0 * (y + 0.5) / h - 1.0;
+  const double py = 1.0 - std::abs(u) - std::abs(v);
+  if (py < 0)
+    return {(1.0 - std::abs(v)) * SignNotZero(u), py, (1.0 - std::abs(u)) * SignNotZero(v)};
+  return {u, py, v};
+}
+
+}  // namespace
+
 glm::dvec3 LayoutPixelDirection(ImageLayout layout, double x, double y, int w, int h) {
   if (layout == ImageLayout::kEquirect) {
     // CONVENTIONS.md, "Lat-long": phi = 2 pi (u - 0.5), theta = pi v.
@@ -170,17 +186,8 @@ glm::dvec3 LayoutPixelDirection(ImageLayout layout, double x, double y, int w, i
     const double theta = kPi * (y + 0.5) / h;
     return {std::sin(theta) * std::sin(phi), std::cos(theta), -std::sin(theta) * std::cos(phi)};
   }
-  // Octahedral (docs/layouts.md): (u, v) in [-1, 1]^2, +X right, +Z down, +Y at the centre.
-  const double u = 2.0 * (x + 0.5) / w - 1.0;
-  const double v = 2.0 * (y + 0.5) / h - 1.0;
-  double px = u, pz = v;
-  const double py = 1.0 - std::abs(u) - std::abs(v);
-  if (py < 0) {
-    px = (1.0 - std::abs(v)) * SignNotZero(u);
-    pz = (1.0 - std::abs(u)) * SignNotZero(v);
-  }
-  const glm::dvec3 p(px, py, pz);
-  const double n = std::sqrt(px * px + py * py + pz * pz);
+  const glm::dvec3 p = OctahedronPoint(x, y, w, h);
+  const double n = std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z);
   return p / n;
 }
 
@@ -207,15 +214,8 @@ double LayoutPixelSolidAngle(ImageLayout layout, int x, int y, int w, int h) {
     return 2.0 * kPi / w * (std::cos(kPi * y / h) - std::cos(kPi * (y + 1) / h));
   }
   // |p| of the octahedron point under the pixel centre: the direction before normalising.
-  const double u = 2.0 * (x + 0.5) / w - 1.0;
-  const double v = 2.0 * (y + 0.5) / h - 1.0;
-  double px = u, pz = v;
-  const double py = 1.0 - std::abs(u) - std::abs(v);
-  if (py < 0) {
-    px = 1.0 - std::abs(v);
-    pz = 1.0 - std::abs(u);
-  }
-  const double n = std::sqrt(px * px + py * py + pz * pz);
+  const glm::dvec3 p = OctahedronPoint(x, y, w, h);
+  const double n = std::sqrt(p.x * p.x + p.y * p.y + p.z * p.z);
   return (2.0 / w) * (2.0 / h) / (n * n * n);
 }
 
