@@ -772,5 +772,41 @@ TEST(CompressedContainers, EncodeTimeIsChargedOnTheResampledChain) {
   EXPECT_NEAR(extra(engine::MipChain::kPerLevel), levels / 1e5, 1e-9 * levels / 1e5);
 }
 
+// What the KTX2 and DDS writers hold is charged (docs/containers.md, "Cost"): per texel of the
+// files 16 bytes of each file (the widest texel), and while one is written its encoded mips (16)
+// and one decoded float mip (12), plus 16 for the KTX2 files kept for DDS when both share one
+// encode. A face-1024 mirror level, the only output: 6 x 1024^2 texels.
+TEST(CompressedContainers, WritersMemoryIsCharged) {
+  engine::ProbeShape shape;
+  shape.width = 4096;
+  shape.height = 2048;
+  shape.channels = 3;
+  shape.layout = engine::Layout::kLatLong;
+  shape.native_face = 1024;
+  shape.face_size = 1024;
+  const auto bytes = [&](std::vector<engine::Container> containers, engine::Ktx2Format dds) {
+    engine::Job job;
+    job.specular = engine::SpecularJob{};
+    engine::SpecularLevelJob level;
+    level.roughness = 0.0;
+    level.size = 1024;
+    job.specular->levels.push_back(level);
+    engine::OutputsJob outputs;
+    outputs.containers = containers;
+    outputs.dds_format = dds;
+    job.outputs = outputs;
+    for (const engine::CostItem& item : engine::EstimateJobCost(job, shape, false).items)
+      if (item.field == "outputs.containers") return item.bytes;
+    ADD_FAILURE() << "no outputs.containers item";
+    return std::int64_t{0};
+  };
+  using C = engine::Container;
+  using F = engine::Ktx2Format;
+  const std::int64_t texels = 6 * 1024 * 1024;
+  EXPECT_EQ(bytes({C::kKtx2}, F::kRgba16f), texels * (16 + 16 + 12));
+  EXPECT_EQ(bytes({C::kKtx2, C::kDds}, F::kRgba32f), texels * (2 * 16 + 16 + 12));
+  EXPECT_EQ(bytes({C::kKtx2, C::kDds}, F::kRgba16f), texels * (2 * 16 + 2 * 16 + 12));
+}
+
 }  // namespace
 }  // namespace probebake
