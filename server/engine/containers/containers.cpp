@@ -300,7 +300,7 @@ nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out) {
           return stats;
         });
     j["format"] = Ktx2FormatName(fmt);
-    j["vk_format"] = VkFormatName(fmt);
+    j["vk_format"] = FormatInfo(fmt).vk_name;
     j["supercompression"] = Ktx2SupercompressionName(sc);
     j["write_ms"] = ms_since(t0);
     c["ktx2"] = j;
@@ -317,7 +317,7 @@ nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out) {
           return WriteDdsCube(sink, name, EncodeCubeFile(name, mips, fmt, "DDS"));
         });
     j["format"] = Ktx2FormatName(fmt);
-    j["dxgi_format"] = DxgiFormatName(fmt);
+    j["dxgi_format"] = FormatInfo(fmt).dxgi_name;
     j["write_ms"] = ms_since(t0);
     c["dds"] = j;
   }

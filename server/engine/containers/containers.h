@@ -106,9 +106,25 @@ CubeFileStats WriteKtx2Cube(OutputFiles& out, const std::string& name, const Enc
 // six faces, mip 0 the largest). Returns the cube's stats with the file's bytes.
 CubeFileStats WriteDdsCube(OutputFiles& out, const std::string& name, const EncodedCube& cube);
 
-// The Vulkan and DXGI names of a format ("" for a format DDS does not hold).
-const char* VkFormatName(Ktx2Format format);
-const char* DxgiFormatName(Ktx2Format format);
+// What the KTX2 and DDS files call a texel format (docs/containers.md): its Vulkan and DXGI ids
+// and names (DXGI 0 and "" for ASTC, which DDS does not hold) and the bytes of one texel block
+// (one texel for the uncompressed formats, 4x4 texels for the block formats).
+struct TexelFormatInfo {
+  std::uint32_t vk_format;
+  const char* vk_name;
+  std::uint32_t dxgi_format;
+  const char* dxgi_name;
+  std::uint32_t block_bytes;
+};
+inline constexpr TexelFormatInfo kTexelFormats[] = {
+    {97, "VK_FORMAT_R16G16B16A16_SFLOAT", 10, "DXGI_FORMAT_R16G16B16A16_FLOAT", 8},   // kRgba16f
+    {109, "VK_FORMAT_R32G32B32A32_SFLOAT", 2, "DXGI_FORMAT_R32G32B32A32_FLOAT", 16},  // kRgba32f
+    {143, "VK_FORMAT_BC6H_UFLOAT_BLOCK", 95, "DXGI_FORMAT_BC6H_UF16", 16},            // kBc6h
+    {1000066000, "VK_FORMAT_ASTC_4x4_SFLOAT_BLOCK_EXT", 0, "", 16},                   // kAstc4x4Hdr
+};
+constexpr const TexelFormatInfo& FormatInfo(Ktx2Format format) {
+  return kTexelFormats[static_cast<int>(format)];
+}
 
 // OpenEXR cube environment map (envmap = cube), tiled. With `full_chain`, mipmapped
 // (MIPMAP_LEVELS, ROUND_DOWN): mips.size() baked levels, then the rest of the chain OpenEXR needs

@@ -31,9 +31,6 @@ constexpr std::uint32_t kDdsCapsTexture = 0x1000;
 constexpr std::uint32_t kDdsCapsMipMap = 0x400000;
 constexpr std::uint32_t kDdsCaps2Cubemap = 0x200;
 constexpr std::uint32_t kDdsCaps2AllFaces = 0xFC00;  // POSITIVEX ... NEGATIVEZ (0x400 .. 0x8000)
-constexpr std::uint32_t kDxgiR32G32B32A32Float = 2;
-constexpr std::uint32_t kDxgiR16G16B16A16Float = 10;
-constexpr std::uint32_t kDxgiBc6hUf16 = 95;
 constexpr std::uint32_t kD3d10ResourceDimensionTexture2d = 3;
 constexpr std::uint32_t kDdsResourceMiscTextureCube = 0x4;
 
@@ -54,7 +51,7 @@ CubeFileStats WriteDdsCube(OutputFiles& out, const std::string& name, const Enco
   const int s0 = cube.size;
   const auto size = static_cast<std::uint32_t>(s0);
   const bool bc6h = format == Ktx2Format::kBc6h;
-  std::uint32_t pitch = size * (format == Ktx2Format::kRgba16f ? 8u : 16u);
+  std::uint32_t pitch = size * FormatInfo(format).block_bytes;
   if (bc6h) pitch = std::max(1u, (size + 3) / 4) * 16 * std::max(1u, (size + 3) / 4);
   containers_internal::ByteWriter w;
   w.U32(FourCc("DDS "));
@@ -80,9 +77,7 @@ CubeFileStats WriteDdsCube(OutputFiles& out, const std::string& name, const Enco
   w.U32(0);                                                                            // dwCaps4
   w.U32(0);  // dwReserved2
   // DDS_HEADER_DXT10
-  w.U32(bc6h                             ? kDxgiBc6hUf16
-        : format == Ktx2Format::kRgba16f ? kDxgiR16G16B16A16Float
-                                         : kDxgiR32G32B32A32Float);
+  w.U32(FormatInfo(format).dxgi_format);
   w.U32(kD3d10ResourceDimensionTexture2d);
   w.U32(kDdsResourceMiscTextureCube);
   w.U32(1);  // arraySize: one cube
@@ -93,20 +88,6 @@ CubeFileStats WriteDdsCube(OutputFiles& out, const std::string& name, const Enco
   stats.bytes = w.size();
   out.Add(name, w.Take());
   return stats;
-}
-
-const char* DxgiFormatName(Ktx2Format format) {
-  switch (format) {
-    case Ktx2Format::kRgba16f:
-      return "DXGI_FORMAT_R16G16B16A16_FLOAT";
-    case Ktx2Format::kRgba32f:
-      return "DXGI_FORMAT_R32G32B32A32_FLOAT";
-    case Ktx2Format::kBc6h:
-      return "DXGI_FORMAT_BC6H_UF16";
-    case Ktx2Format::kAstc4x4Hdr:
-      return "";
-  }
-  return "";
 }
 
 }  // namespace probebake::engine

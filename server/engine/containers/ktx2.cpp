@@ -25,29 +25,11 @@ namespace {
 
 constexpr std::uint8_t kIdentifier[12] = {0xAB, 0x4B, 0x54, 0x58, 0x20, 0x32,
                                           0x30, 0xBB, 0x0D, 0x0A, 0x1A, 0x0A};
-constexpr std::uint32_t kVkR16G16B16A16Sfloat = 97;
-constexpr std::uint32_t kVkR32G32B32A32Sfloat = 109;
-constexpr std::uint32_t kVkBc6hUfloatBlock = 143;
-constexpr std::uint32_t kVkAstc4x4SfloatBlockExt = 1000066000;
 constexpr std::uint32_t kSupercompressionZstd = 2;
 // Zstandard level of the supercompressed files: zstd's default, 3 (docs/containers.md, "Zstandard
 // supercompression": levels 9 and 19 saved 1.5 % and 3 % more of an RGBA32F chain for 1.5 and 7
 // times the time).
 constexpr int kZstdLevel = 3;
-
-std::uint32_t VkFormat(Ktx2Format format) {
-  switch (format) {
-    case Ktx2Format::kRgba16f:
-      return kVkR16G16B16A16Sfloat;
-    case Ktx2Format::kRgba32f:
-      return kVkR32G32B32A32Sfloat;
-    case Ktx2Format::kBc6h:
-      return kVkBc6hUfloatBlock;
-    case Ktx2Format::kAstc4x4Hdr:
-      return kVkAstc4x4SfloatBlockExt;
-  }
-  return 0;
-}
 
 // The basic descriptor block of a 4x4 block-compressed format: one 128-bit sample of colour model
 // KHR_DF_MODEL_BC6H (131) or KHR_DF_MODEL_ASTC (162), channel 0 (BC6H_COLOR / ASTC_DATA), with
@@ -121,13 +103,13 @@ CubeFileStats WriteKtx2Cube(OutputFiles& out, const std::string& name, const Enc
   const bool block = format == Ktx2Format::kBc6h || format == Ktx2Format::kAstc4x4Hdr;
   const bool zstd = supercompression == Ktx2Supercompression::kZstd;
   const std::uint32_t channel_bits = format == Ktx2Format::kRgba16f ? 16 : 32;
-  const std::uint32_t texel_bytes = block ? 16 : channel_bits / 8 * 4;
+  const std::uint32_t texel_bytes = FormatInfo(format).block_bytes;
   const std::size_t alignment = zstd ? 1 : std::lcm<std::size_t>(texel_bytes, 4);
   const auto level_count = static_cast<std::uint32_t>(cube.mips.size());
 
   containers_internal::ByteWriter w;
   w.Bytes(kIdentifier, sizeof kIdentifier);
-  w.U32(VkFormat(format));                  // vkFormat
+  w.U32(FormatInfo(format).vk_format);      // vkFormat
   w.U32(block ? 1 : channel_bits / 8);      // typeSize (1 for block formats)
   w.U32(static_cast<std::uint32_t>(s0));    // pixelWidth
   w.U32(static_cast<std::uint32_t>(s0));    // pixelHeight
@@ -191,20 +173,6 @@ CubeFileStats WriteKtx2Cube(OutputFiles& out, const std::string& name, const Enc
   stats.bytes = w.size();
   out.Add(name, w.Take());
   return stats;
-}
-
-const char* VkFormatName(Ktx2Format format) {
-  switch (format) {
-    case Ktx2Format::kRgba16f:
-      return "VK_FORMAT_R16G16B16A16_SFLOAT";
-    case Ktx2Format::kRgba32f:
-      return "VK_FORMAT_R32G32B32A32_SFLOAT";
-    case Ktx2Format::kBc6h:
-      return "VK_FORMAT_BC6H_UFLOAT_BLOCK";
-    case Ktx2Format::kAstc4x4Hdr:
-      return "VK_FORMAT_ASTC_4x4_SFLOAT_BLOCK_EXT";
-  }
-  return "";
 }
 
 }  // namespace probebake::engine
