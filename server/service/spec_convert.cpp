@@ -48,26 +48,38 @@ engine::Profile ParseProfile(const std::string& field, const std::string& v,
   spec_checks::FailUnknownName(field, v, names);
 }
 
+// The values of the repeated string field `field` (`values`), each one of `choices`, none empty or
+// listed twice; sorted. The error of an empty one lists the choices' names.
+template <typename E>
+std::vector<E> ParseDistinctList(const std::string& field,
+                                 const google::protobuf::RepeatedPtrField<std::string>& values,
+                                 std::initializer_list<std::pair<const char*, E>> choices) {
+  std::string names;
+  for (const auto& [name, v] : choices)
+    names += std::string(names.empty() ? "" : ", ") + "\"" + name + "\"";
+  std::vector<E> out;
+  for (int i = 0; i < values.size(); ++i) {
+    const std::string f = field + "[" + std::to_string(i) + "]";
+    if (values[i].empty()) Fail(f, "empty (one of " + names + ")");
+    const E e = Choose<E>(f, values[i], choices, choices.begin()->second);
+    if (std::find(out.begin(), out.end(), e) != out.end())
+      Fail(f, "\"" + values[i] + "\" is listed twice");
+    out.push_back(e);
+  }
+  std::sort(out.begin(), out.end());
+  return out;
+}
+
 // The `outputs` section (README, "Containers"). What a container needs from the rest of the job
 // is checked by CheckOutputsNeeds once the job is complete.
 engine::OutputsJob ParseOutputs(const v1::OutputsSpec& spec) {
   engine::OutputsJob out;
-  for (int i = 0; i < spec.containers_size(); ++i) {
-    const std::string f = "outputs.containers[" + std::to_string(i) + "]";
-    if (spec.containers(i).empty()) {
-      Fail(f, "empty (one of \"ktx2\", \"dds\", \"exr_mip\", \"gltf\", \"sh_json\")");
-    }
-    const engine::Container c = Choose<engine::Container>(f, spec.containers(i),
-                                                          {{"ktx2", engine::Container::kKtx2},
-                                                           {"dds", engine::Container::kDds},
-                                                           {"exr_mip", engine::Container::kExrMip},
-                                                           {"gltf", engine::Container::kGltf},
-                                                           {"sh_json", engine::Container::kShJson}},
-                                                          engine::Container::kKtx2);
-    if (out.Has(c)) Fail(f, "\"" + spec.containers(i) + "\" is listed twice");
-    out.containers.push_back(c);
-  }
-  std::sort(out.containers.begin(), out.containers.end());
+  out.containers = ParseDistinctList<engine::Container>("outputs.containers", spec.containers(),
+                                                        {{"ktx2", engine::Container::kKtx2},
+                                                         {"dds", engine::Container::kDds},
+                                                         {"exr_mip", engine::Container::kExrMip},
+                                                         {"gltf", engine::Container::kGltf},
+                                                         {"sh_json", engine::Container::kShJson}});
   out.ktx2_format = Choose<engine::Ktx2Format>("outputs.ktx2_format", spec.ktx2_format(),
                                                {{"rgba16f", engine::Ktx2Format::kRgba16f},
                                                 {"rgba32f", engine::Ktx2Format::kRgba32f},
@@ -88,38 +100,17 @@ engine::OutputsJob ParseOutputs(const v1::OutputsSpec& spec) {
       "outputs.mip_chain", spec.mip_chain(),
       {{"resample", engine::MipChain::kResample}, {"per_level", engine::MipChain::kPerLevel}},
       engine::MipChain::kResample);
-  for (int i = 0; i < spec.image_encodings_size(); ++i) {
-    const std::string f = "outputs.image_encodings[" + std::to_string(i) + "]";
-    if (spec.image_encodings(i).empty())
-      Fail(f, "empty (one of \"rgbm\", \"rgbd\", \"rgbe\", \"exr\")");
-    const engine::ImageEncoding e =
-        Choose<engine::ImageEncoding>(f, spec.image_encodings(i),
-                                      {{"rgbm", engine::ImageEncoding::kRgbm},
-                                       {"rgbd", engine::ImageEncoding::kRgbd},
-                                       {"rgbe", engine::ImageEncoding::kRgbe},
-                                       {"exr", engine::ImageEncoding::kExr}},
-                                      engine::ImageEncoding::kRgbm);
-    if (std::find(out.image_encodings.begin(), out.image_encodings.end(), e) !=
-        out.image_encodings.end())
-      Fail(f, "\"" + spec.image_encodings(i) + "\" is listed twice");
-    out.image_encodings.push_back(e);
-  }
-  std::sort(out.image_encodings.begin(), out.image_encodings.end());
-  for (int i = 0; i < spec.image_layouts_size(); ++i) {
-    const std::string f = "outputs.image_layouts[" + std::to_string(i) + "]";
-    if (spec.image_layouts(i).empty())
-      Fail(f, "empty (one of \"cube\", \"equirect\", \"octahedral\")");
-    const engine::ImageLayout l =
-        Choose<engine::ImageLayout>(f, spec.image_layouts(i),
-                                    {{"cube", engine::ImageLayout::kCube},
-                                     {"equirect", engine::ImageLayout::kEquirect},
-                                     {"octahedral", engine::ImageLayout::kOctahedral}},
-                                    engine::ImageLayout::kCube);
-    if (std::find(out.image_layouts.begin(), out.image_layouts.end(), l) != out.image_layouts.end())
-      Fail(f, "\"" + spec.image_layouts(i) + "\" is listed twice");
-    out.image_layouts.push_back(l);
-  }
-  std::sort(out.image_layouts.begin(), out.image_layouts.end());
+  out.image_encodings =
+      ParseDistinctList<engine::ImageEncoding>("outputs.image_encodings", spec.image_encodings(),
+                                               {{"rgbm", engine::ImageEncoding::kRgbm},
+                                                {"rgbd", engine::ImageEncoding::kRgbd},
+                                                {"rgbe", engine::ImageEncoding::kRgbe},
+                                                {"exr", engine::ImageEncoding::kExr}});
+  out.image_layouts =
+      ParseDistinctList<engine::ImageLayout>("outputs.image_layouts", spec.image_layouts(),
+                                             {{"cube", engine::ImageLayout::kCube},
+                                              {"equirect", engine::ImageLayout::kEquirect},
+                                              {"octahedral", engine::ImageLayout::kOctahedral}});
   if (!out.image_layouts.empty() && out.image_encodings.empty()) {
     Fail("outputs.image_layouts", "needs outputs.image_encodings (the layouts of which images?)");
   }
