@@ -170,9 +170,27 @@ TEST(Bc6h, ConstantBlocksAreExact) {
 // spanning D = 1024 half steps (one octave) in red: the one-region mode 11 alone, endpoints at
 // the ramp's ends, is within D * 2.5 / 64 = 40 of every texel (the 4-bit weights are at most 5/64
 // apart) plus the endpoints' quantisation (10 bits: a step of 64 unquantised = 31 decoded, half
-// of it 15.5) plus 1 for the decoder's two roundings: 57 half steps. The encoder, which tries
-// that mode among others and keeps the nearest, must be within it.
+// of it 15.5) plus 1 for the decoder's two roundings: 57 half steps. That bound is the mode-11
+// fit's (EncodeBlockInOneRegionMode); the encoder, which keeps the candidate of least squared
+// error of the decoded values (bc6h.h), is not bound per texel by it, only in squared error by
+// the mode-11 block.
 TEST(Bc6h, RampIsWithinTheOneRegionBound) {
+  // The squared error of a block's decoded values against the half values, summed as the encoder
+  // sums it (per texel over the channels, then over the texels).
+  const auto squared_error = [](const bc6h::Block& block, const float* rgb) {
+    float out[48];
+    bc6h::DecodeBlock(block, std::span<float, 48>(out, 48));
+    double total = 0;
+    for (int t = 0; t < 16; ++t) {
+      double e = 0;
+      for (int c = 0; c < 3; ++c) {
+        const double d = static_cast<double>(out[3 * t + c]) - rgb[3 * t + c];
+        e += d * d;
+      }
+      total += e;
+    }
+    return total;
+  };
   for (int start : {0x2000, 0x3000, 0x3C00, 0x5000, 0x7000}) {
     const double span[3] = {1024.0, 512.0, 256.0};
     float rgb[48];
@@ -185,11 +203,14 @@ TEST(Bc6h, RampIsWithinTheOneRegionBound) {
         rgb[3 * t + c] = HalfValue(bits);
       }
     }
+    const std::span<const float, 48> in(rgb, 48);
+    const bc6h::Block mode11 = bc6h::EncodeBlockInOneRegionMode(in, 11);
+    EXPECT_EQ(mode11[0] & 0x1F, 3) << start;  // mode 11's code
     float out[48];
     std::uint16_t bits[48];
-    bc6h::DecodeBlock(bc6h::EncodeBlock(std::span<const float, 48>(rgb, 48)),
-                      std::span<float, 48>(out, 48), bits);
+    bc6h::DecodeBlock(mode11, std::span<float, 48>(out, 48), bits);
     for (int k = 0; k < 48; ++k) EXPECT_LE(std::abs(bits[k] - want[k]), 57.0) << start << " " << k;
+    EXPECT_LE(squared_error(bc6h::EncodeBlock(in), rgb), squared_error(mode11, rgb)) << start;
   }
 }
 
@@ -592,6 +613,61 @@ TEST(CompressedContainers, BadFormatsNameTheField) {
                   "outputs.ktx2_supercompression");
 }
 
+// A BC6H DDS file needs a top level whose size is a multiple of 4 (docs/containers.md, "In DDS"):
+// the spec check names the size field, and the mips below 4 of a chain from 16 stay allowed.
+TEST(CompressedContainers, Bc6hDdsNeedsTopLevelsOfMultiplesOfFour) {
+  const auto spec = [](const std::string& irradiance, const std::string& levels,
+                       const std::string& chain) {
+    return R"({"irradiance": {"size": )" + irradiance +
+           R"(}, "specular": {"lobe": "ggx", "levels": )" + levels +
+           R"(}, "outputs": {"containers": ["dds"], "dds_format": "bc6h", "mip_chain": ")" + chain +
+           R"("}})";
+  };
+  const std::string chain16 = R"([{"roughness": 0, "size": 16}, {"roughness": 0.5, "size": 2},
+                                  {"roughness": 1, "size": 1}])";
+  EXPECT_NO_THROW(
+      (void)service::ToEngineJob(service::ParseSpecJson(spec("4", chain16, "resample"))));
+  ExpectSpecError(spec("2", chain16, "resample"), "irradiance.size");
+  ExpectSpecError(spec("6", chain16, "resample"), "irradiance.size");
+  ExpectSpecError(spec("4", chain16, "per_level"), "specular.levels[1].size");
+  ExpectSpecError(
+      spec("4", R"([{"roughness": 0, "size": 6}, {"roughness": 1, "size": 2}])", "resample"),
+      "specular.levels[0].size");
+  // The same sizes in KTX2 or in a rgba16f DDS are fine.
+  const std::string ktx2 = R"({"irradiance": {"size": 6}, "specular": {"lobe": "ggx", "levels": )" +
+                           chain16 +
+                           R"(}, "outputs": {"containers": ["ktx2", "dds"], "ktx2_format": "bc6h",
+                           "mip_chain": "per_level"}})";
+  EXPECT_NO_THROW((void)service::ToEngineJob(service::ParseSpecJson(ktx2)));
+}
+
+// A size known only at bake time (here a level whose size Resolve derives) is refused by
+// WriteContainers, naming outputs.dds_format, before any file is written.
+TEST(CompressedContainers, Bc6hDdsRefusesADerivedTopLevelNotAMultipleOfFour) {
+  for (const int size : {2, 6}) {
+    engine::BakeResult result;
+    engine::OutputsJob outputs;
+    outputs.containers = {engine::Container::kDds};
+    outputs.dds_format = engine::Ktx2Format::kBc6h;
+    result.job.outputs = outputs;
+    result.specular.push_back({CubeMap(size), {}, std::nullopt});
+    result.specular.push_back({CubeMap(1), {}, std::nullopt});
+    engine::OutputFiles out;
+    try {
+      (void)engine::WriteContainers(result, out);
+      ADD_FAILURE() << "accepted a level 0 of size " << size;
+    } catch (const engine::EngineError& e) {
+      EXPECT_EQ(e.code(), engine::ErrorCode::kInvalidSpec);
+      EXPECT_EQ(std::string(e.what()).rfind("outputs.dds_format", 0), 0u) << e.what();
+    }
+    EXPECT_TRUE(out.files().empty());
+    // The same chain in rgba16f is written.
+    result.job.outputs->dds_format = engine::Ktx2Format::kRgba16f;
+    engine::OutputFiles half_out;
+    EXPECT_NO_THROW((void)engine::WriteContainers(result, half_out)) << size;
+  }
+}
+
 TEST(CompressedContainers, FormatsAndSupercompressionAreInTheCacheKey) {
   const auto key = [](const std::string& outputs) {
     const std::string spec = std::string(R"({"sh": {"order": 3}, "specular": {"lobe": "ggx",
@@ -614,7 +690,8 @@ TEST(CompressedContainers, FormatsAndSupercompressionAreInTheCacheKey) {
 
 // The admission estimate charges the block formats their encode rate (docs/containers.md,
 // "Cost"): a face-1024 mirror level in BC6H is 6 x 1024^2 texels at 1e5 texels/s, 62.9 s more
-// than the same level in rgba16f; in both containers twice that; ASTC at 2.5e5 texels/s.
+// than the same level in rgba16f; in both containers the same (one encode serves both files), and
+// twice that with BC6H in DDS and ASTC (at 2.5e5 texels/s) in KTX2.
 TEST(CompressedContainers, EncodeTimeIsChargedInTheEstimate) {
   engine::ProbeShape shape;
   shape.width = 4096;
@@ -644,10 +721,91 @@ TEST(CompressedContainers, EncodeTimeIsChargedInTheEstimate) {
   using F = engine::Ktx2Format;
   const double texels = 6.0 * 1024 * 1024;
   const double half = seconds(F::kRgba16f, F::kRgba16f, true);
-  EXPECT_NEAR(seconds(F::kBc6h, F::kRgba16f, false) - seconds(F::kRgba16f, F::kRgba16f, false),
-              texels / 1e5, 1e-6 * texels);
-  EXPECT_NEAR(seconds(F::kBc6h, F::kBc6h, true) - half, 2 * texels / 1e5, 1e-6 * texels);
-  EXPECT_NEAR(seconds(F::kAstc4x4Hdr, F::kRgba16f, true) - half, texels / 2.5e5, 1e-6 * texels);
+  // The figures are sums of a few doubles: a relative 1e-9 leaves only their rounding.
+  const auto near = [](double v, double expected) { EXPECT_NEAR(v, expected, 1e-9 * expected); };
+  near(seconds(F::kBc6h, F::kRgba16f, false) - seconds(F::kRgba16f, F::kRgba16f, false),
+       texels / 1e5);
+  near(seconds(F::kBc6h, F::kBc6h, true) - half, texels / 1e5);
+  near(seconds(F::kAstc4x4Hdr, F::kBc6h, true) - half, texels / 1e5 + texels / 2.5e5);
+  near(seconds(F::kAstc4x4Hdr, F::kRgba16f, true) - half, texels / 2.5e5);
+}
+
+// With mip_chain "resample" the container files hold the chain from level 0, 6 max(1, S0 >> i)^2
+// texels for mip i, not the levels' own texels (docs/containers.md, "Cost"): levels of sizes
+// 1024, 1, 1, 1 make a chain of 6 (1024^2 + 512^2 + 256^2 + 128^2) = 8355840 texels, which BC6H
+// encodes at 1e5 texels/s; with "per_level" the files hold the levels, 6 (1024^2 + 3) texels.
+TEST(CompressedContainers, EncodeTimeIsChargedOnTheResampledChain) {
+  engine::ProbeShape shape;
+  shape.width = 4096;
+  shape.height = 2048;
+  shape.channels = 3;
+  shape.layout = engine::Layout::kLatLong;
+  shape.native_face = 1024;
+  shape.face_size = 1024;
+  const auto seconds = [&](engine::Ktx2Format fmt, engine::MipChain chain) {
+    engine::Job job;
+    job.specular = engine::SpecularJob{};
+    for (const int size : {1024, 1, 1, 1}) {
+      engine::SpecularLevelJob level;
+      level.roughness = size == 1024 ? 0.0 : 1.0;
+      level.size = size;
+      job.specular->levels.push_back(level);
+    }
+    engine::OutputsJob outputs;
+    outputs.containers = {engine::Container::kKtx2};
+    outputs.ktx2_format = fmt;
+    outputs.mip_chain = chain;
+    job.outputs = outputs;
+    for (const engine::CostItem& item : engine::EstimateJobCost(job, shape, false).items)
+      if (item.field == "outputs.containers") return item.seconds;
+    ADD_FAILURE() << "no outputs.containers item";
+    return 0.0;
+  };
+  using F = engine::Ktx2Format;
+  const double chain = 6.0 * (1024 * 1024 + 512 * 512 + 256 * 256 + 128 * 128);
+  const double levels = 6.0 * (1024 * 1024 + 3);
+  const auto extra = [&](engine::MipChain c) {
+    return seconds(F::kBc6h, c) - seconds(F::kRgba16f, c);
+  };
+  // The figures are sums of a few doubles: a relative 1e-9 leaves only their rounding.
+  EXPECT_NEAR(extra(engine::MipChain::kResample), chain / 1e5, 1e-9 * chain / 1e5);
+  EXPECT_NEAR(extra(engine::MipChain::kPerLevel), levels / 1e5, 1e-9 * levels / 1e5);
+}
+
+// What the KTX2 and DDS writers hold is charged (docs/containers.md, "Cost"): per texel of the
+// files 16 bytes of each file (the widest texel), and while one is written its encoded mips (16)
+// and one decoded float mip (12), plus 16 for the KTX2 files kept for DDS when both share one
+// encode. A face-1024 mirror level, the only output: 6 x 1024^2 texels.
+TEST(CompressedContainers, WritersMemoryIsCharged) {
+  engine::ProbeShape shape;
+  shape.width = 4096;
+  shape.height = 2048;
+  shape.channels = 3;
+  shape.layout = engine::Layout::kLatLong;
+  shape.native_face = 1024;
+  shape.face_size = 1024;
+  const auto bytes = [&](std::vector<engine::Container> containers, engine::Ktx2Format dds) {
+    engine::Job job;
+    job.specular = engine::SpecularJob{};
+    engine::SpecularLevelJob level;
+    level.roughness = 0.0;
+    level.size = 1024;
+    job.specular->levels.push_back(level);
+    engine::OutputsJob outputs;
+    outputs.containers = containers;
+    outputs.dds_format = dds;
+    job.outputs = outputs;
+    for (const engine::CostItem& item : engine::EstimateJobCost(job, shape, false).items)
+      if (item.field == "outputs.containers") return item.bytes;
+    ADD_FAILURE() << "no outputs.containers item";
+    return std::int64_t{0};
+  };
+  using C = engine::Container;
+  using F = engine::Ktx2Format;
+  const std::int64_t texels = 6 * 1024 * 1024;
+  EXPECT_EQ(bytes({C::kKtx2}, F::kRgba16f), texels * (16 + 16 + 12));
+  EXPECT_EQ(bytes({C::kKtx2, C::kDds}, F::kRgba32f), texels * (2 * 16 + 16 + 12));
+  EXPECT_EQ(bytes({C::kKtx2, C::kDds}, F::kRgba16f), texels * (2 * 16 + 2 * 16 + 12));
 }
 
 }  // namespace

@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cstdio>
 #include <fstream>
+#include <map>
 #include <string>
 
 #include "engine/base/errors.h"
@@ -260,10 +261,31 @@ nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out) {
                           std::to_string(levels[0]->size) + "; EXT_lights_image_based)");
   }
 
+  // BC6H in DDS needs a top level whose sides are multiples of 4 (docs/containers.md, "BC6H"):
+  // the sizes CheckOutputsNeeds could not see (derived by Resolve) are checked here.
+  if (o.Has(Container::kDds) && o.dds_format == Ktx2Format::kBc6h) {
+    const auto check = [](const std::string& what, int size) {
+      if (size % 4 != 0) {
+        throw EngineError(ErrorCode::kInvalidSpec,
+                          "outputs.dds_format: \"bc6h\" needs top levels whose size is a multiple "
+                          "of 4, and " +
+                              what + " is " + std::to_string(size));
+      }
+    };
+    if (result.irradiance) check("the irradiance map", result.irradiance->size);
+    for (std::size_t i = 0; i < levels.size() && (per_level || i == 0); ++i)
+      check("specular level " + std::to_string(i), levels[i]->size);
+  }
+
   using Clock = std::chrono::steady_clock;
   const auto ms_since = [](Clock::time_point t0) {
     return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
   };
+  // KTX2 and DDS in one format write the same encoded mips (docs/containers.md, "Cost"): each
+  // file is encoded once, the KTX2 writer keeps it and the DDS writer takes it.
+  const bool share =
+      o.Has(Container::kKtx2) && o.Has(Container::kDds) && o.ktx2_format == o.dds_format;
+  std::map<const CubeMap*, EncodedCube> shared;
   if (o.Has(Container::kKtx2)) {
     const Clock::time_point t0 = Clock::now();
     const Ktx2Format fmt = o.ktx2_format;
@@ -271,11 +293,14 @@ nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out) {
     nlohmann::json j = WriteCubeFiles(
         cubes, out, "specular", "irradiance", ".ktx2", per_level, fmt != Ktx2Format::kRgba32f,
         cube_chain, info, files,
-        [fmt, sc](OutputFiles& sink, const std::string& name, std::span<const CubeMap> mips) {
-          return WriteKtx2Cube(sink, name, mips, fmt, sc);
+        [&](OutputFiles& sink, const std::string& name, std::span<const CubeMap> mips) {
+          EncodedCube e = EncodeCubeFile(name, mips, fmt, "KTX2");
+          CubeFileStats stats = WriteKtx2Cube(sink, name, e, sc);
+          if (share) shared.emplace(mips.data(), std::move(e));
+          return stats;
         });
     j["format"] = Ktx2FormatName(fmt);
-    j["vk_format"] = VkFormatName(fmt);
+    j["vk_format"] = FormatInfo(fmt).vk_name;
     j["supercompression"] = Ktx2SupercompressionName(sc);
     j["write_ms"] = ms_since(t0);
     c["ktx2"] = j;
@@ -286,11 +311,13 @@ nlohmann::json WriteContainers(const BakeResult& result, OutputFiles& out) {
     nlohmann::json j = WriteCubeFiles(
         cubes, out, "specular", "irradiance", ".dds", per_level, fmt != Ktx2Format::kRgba32f,
         cube_chain, info, files,
-        [fmt](OutputFiles& sink, const std::string& name, std::span<const CubeMap> mips) {
-          return WriteDdsCube(sink, name, mips, fmt);
+        [&](OutputFiles& sink, const std::string& name, std::span<const CubeMap> mips) {
+          auto node = shared.extract(mips.data());
+          if (node) return WriteDdsCube(sink, name, node.mapped());
+          return WriteDdsCube(sink, name, EncodeCubeFile(name, mips, fmt, "DDS"));
         });
     j["format"] = Ktx2FormatName(fmt);
-    j["dxgi_format"] = DxgiFormatName(fmt);
+    j["dxgi_format"] = FormatInfo(fmt).dxgi_name;
     j["write_ms"] = ms_since(t0);
     c["dds"] = j;
   }
