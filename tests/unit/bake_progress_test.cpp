@@ -41,7 +41,7 @@ TEST(BakeProgress, FractionGrowsInsideEachGatheredStage) {
   probe.cube = CubeMap(n);
   for (std::size_t t = 0; t < probe.cube.TexelCount(); ++t)
     for (int c = 0; c < 3; ++c)
-      probe.cube.texels[3 * t + c] = 0.25f + 0.5f * ((t * 7 + c) % 11) / 11;
+      probe.cube.texels[3 * t + c] = 0.25f + 0.5f * static_cast<float>((t * 7 + c) % 11) / 11;
   probe.layout = Layout::kCubeStack;
   probe.width = n;
   probe.height = 6 * n;

@@ -30,6 +30,7 @@
 #include "engine/pipeline/bake.h"
 #include "engine/pipeline/cost.h"
 #include "support/test_files.h"
+#include "support/spec_cases.h"
 
 namespace probebake {
 namespace {
@@ -589,15 +590,7 @@ TEST(CompressedContainers, ZstdLevelsInflateToTheUncompressedLevels) {
   }
 }
 
-void ExpectSpecError(const std::string& json, const std::string& field) {
-  try {
-    (void)service::ToEngineJob(service::ParseSpecJson(json));
-    ADD_FAILURE() << "accepted: " << json;
-  } catch (const engine::EngineError& e) {
-    EXPECT_EQ(e.code(), engine::ErrorCode::kInvalidSpec);
-    EXPECT_EQ(std::string(e.what()).rfind(field, 0), 0u) << e.what();
-  }
-}
+using testing::ExpectSpecError;
 
 TEST(CompressedContainers, BadFormatsNameTheField) {
   const std::string sh = R"("sh": {"order": 3})";

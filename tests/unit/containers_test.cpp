@@ -29,6 +29,7 @@
 #include "engine/base/errors.h"
 #include "engine/image/image.h"
 #include "support/test_files.h"
+#include "support/spec_cases.h"
 
 namespace probebake {
 namespace {
@@ -502,15 +503,7 @@ TEST_F(ContainersBake, ShJsonHasBothForms) {
 namespace probebake {
 namespace {
 
-void ExpectSpecError(const std::string& json, const std::string& field) {
-  try {
-    (void)service::ToEngineJob(service::ParseSpecJson(json));
-    ADD_FAILURE() << "accepted: " << json;
-  } catch (const engine::EngineError& e) {
-    EXPECT_EQ(e.code(), engine::ErrorCode::kInvalidSpec);
-    EXPECT_EQ(std::string(e.what()).rfind(field, 0), 0u) << e.what();
-  }
-}
+using testing::ExpectSpecError;
 
 TEST(ContainersSpec, BadOutputsNameTheField) {
   const std::string sh = R"("sh": {"order": 3})";

@@ -67,7 +67,7 @@ TEST(Presets, DefaultBakesOnAnyFaceSize) {
     engine::Probe probe;
     probe.cube = engine::CubeMap(n);
     for (std::size_t t = 0; t < probe.cube.TexelCount(); ++t)
-      for (int c = 0; c < 3; ++c) probe.cube.texels[3 * t + c] = 0.5f + 0.1f * ((t + c) % 5);
+      for (int c = 0; c < 3; ++c) probe.cube.texels[3 * t + c] = 0.5f + 0.1f * static_cast<float>((t + c) % 5);
     probe.layout = engine::Layout::kCubeStack;
     probe.width = n;
     probe.height = 6 * n;

@@ -68,20 +68,7 @@ std::string OutputsKeyText(const std::optional<OutputsJob>& outputs) {
 CubeMap ResampleCube(const CubeMap& src, int size) {
   if (size == src.size) return src;
   if (size < src.size && src.size % size == 0) return ReduceTo(src, size);
-  CubeMap out(size);
-  for (int f = 0; f < kFaceCount; ++f) {
-    for (int j = 0; j < size; ++j) {
-      for (int i = 0; i < size; ++i) {
-        const TexelAddress a = VectorToTexel(TexelDirection(f, i, j, size), src.size);
-        const float* s = src.Texel(a.face, a.i, a.j);
-        float* d = out.Texel(f, i, j);
-        d[0] = s[0];
-        d[1] = s[1];
-        d[2] = s[2];
-      }
-    }
-  }
-  return out;
+  return GatherNearestTexels(src, size, [](const glm::dvec3& d) { return d; });
 }
 
 std::vector<CubeMap> BuildMipChain(std::span<const CubeMap* const> levels, const std::string& field,

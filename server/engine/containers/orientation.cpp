@@ -33,22 +33,8 @@ SignedPermutation FileToCanonical(Orientation preset, MirrorAxis mirror) {
 
 CubeMap OrientCube(const CubeMap& cube, const SignedPermutation& t) {
   if (t.IsIdentity()) return cube;
-  const int s = cube.size;
-  CubeMap out(s);
-  for (int f = 0; f < kFaceCount; ++f) {
-    for (int j = 0; j < s; ++j) {
-      for (int i = 0; i < s; ++i) {
-        // A signed permutation maps this texel's centre onto another texel's centre exactly.
-        const TexelAddress a = VectorToTexel(t(TexelDirection(f, i, j, s)), s);
-        const float* src = cube.Texel(a.face, a.i, a.j);
-        float* dst = out.Texel(f, i, j);
-        dst[0] = src[0];
-        dst[1] = src[1];
-        dst[2] = src[2];
-      }
-    }
-  }
-  return out;
+  // A signed permutation maps every texel centre onto another texel centre exactly.
+  return GatherNearestTexels(cube, cube.size, [&t](const glm::dvec3& d) { return t(d); });
 }
 
 const char* OrientationDescription(Orientation preset) {

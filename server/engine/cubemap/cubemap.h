@@ -53,6 +53,28 @@ struct TexelAddress {
 };
 TexelAddress VectorToTexel(const glm::dvec3& d, int size);
 
+// A cube of face size `size` whose every texel copies the texel of `src` that contains
+// `map(direction of its centre)` (nearest texel: no filtering). With the identity map and an
+// integer ratio of sizes this replicates texels exactly; with a signed axis permutation (which
+// maps texel centres onto texel centres) it re-orients a cube without resampling.
+template <typename DirectionMap>
+CubeMap GatherNearestTexels(const CubeMap& src, int size, DirectionMap map) {
+  CubeMap out(size);
+  for (int f = 0; f < kFaceCount; ++f) {
+    for (int j = 0; j < size; ++j) {
+      for (int i = 0; i < size; ++i) {
+        const TexelAddress a = VectorToTexel(map(TexelDirection(f, i, j, size)), src.size);
+        const float* s = src.Texel(a.face, a.i, a.j);
+        float* d = out.Texel(f, i, j);
+        d[0] = s[0];
+        d[1] = s[1];
+        d[2] = s[2];
+      }
+    }
+  }
+  return out;
+}
+
 // Exact solid angle of texel (i, j) of a face of size S (the same on every face):
 // Omega = A(x0,y0) - A(x0,y1) - A(x1,y0) + A(x1,y1), A(x,y) = atan2(xy, sqrt(x^2+y^2+1)).
 double TexelSolidAngle(int i, int j, int size);
