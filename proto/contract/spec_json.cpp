@@ -16,67 +16,113 @@ using google::protobuf::Descriptor;
 using google::protobuf::FieldDescriptor;
 
 // One pass of nlohmann's strict parser (RFC 8259: no trailing commas, no comments) that also
-// tracks the path of every key, for the first key given twice and for where a syntax error is.
+// tracks where it is, for the first key given twice and for where an error is. No spec or batch
+// field is nested deeper than 5 levels; deeper text is refused at kMaxJsonDepth (README, "The job
+// spec"), which also bounds the parse's stack.
 struct PathParse {
   nlohmann::json value;
   std::optional<std::string> duplicate;
   std::optional<std::string> syntax_error;  // "<path>: <what>" or "<what>"
 };
 
-PathParse ParseWithPaths(const std::string& json) {
-  struct Frame {
-    bool object = false;
-    std::string path;
-    std::set<std::string> keys;
-  };
-  std::vector<Frame> stack;
-  std::string last_key;
-  PathParse out;
-  const auto child_path = [&]() -> std::string {
-    if (stack.empty()) return "";
-    const Frame& parent = stack.back();
-    if (!parent.object) return parent.path + "[]";
-    return parent.path.empty() ? last_key : parent.path + "." + last_key;
-  };
-  nlohmann::json::parser_callback_t callback = [&](int, nlohmann::json::parse_event_t event,
-                                                   nlohmann::json& parsed) {
-    using E = nlohmann::json::parse_event_t;
-    switch (event) {
-      case E::object_start:
-      case E::array_start:
-        stack.push_back({event == E::object_start, child_path(), {}});
-        break;
-      case E::object_end:
-      case E::array_end:
-        if (!stack.empty()) stack.pop_back();
-        break;
-      case E::key:
-        last_key = parsed.get<std::string>();
-        if (!stack.empty() && !stack.back().keys.insert(last_key).second && !out.duplicate) {
-          out.duplicate = stack.back().path.empty() ? last_key : stack.back().path + "." + last_key;
-        }
-        break;
-      case E::value:
-        break;
-    }
-    return true;
-  };
-  try {
-    out.value = nlohmann::json::parse(json, callback);
-  } catch (const nlohmann::json::parse_error& e) {
-    // Line and column of the byte nlohmann stopped at (1-based).
-    const std::size_t at = std::min<std::size_t>(e.byte > 0 ? e.byte - 1 : 0, json.size());
-    const std::size_t line = 1 + std::count(json.begin(), json.begin() + at, '\n');
-    const std::size_t line_start = json.rfind('\n', at == 0 ? 0 : at - 1);
-    const std::size_t column = at - (line_start == std::string::npos ? 0 : line_start + 1) + 1;
-    std::string what = e.what();
-    // nlohmann's text after its "[json.exception.parse_error.101] parse error at ...: ".
-    if (const auto p = what.find("syntax error"); p != std::string::npos) what = what.substr(p);
-    const std::string where = stack.empty() ? "" : stack.back().path;
-    out.syntax_error = (where.empty() ? "" : where + ": ") + "not valid JSON at line " +
-                       std::to_string(line) + ", column " + std::to_string(column) + " (" + what +
-                       "; trailing commas and comments are not JSON)";
+class PathSax final : public nlohmann::json_sax<nlohmann::json> {
+ public:
+  PathSax(const std::string& json, PathParse& out)
+      : json_(json), out_(out), dom_(out.value, false) {}
+
+  bool null() override { return dom_.null(); }
+  bool boolean(bool v) override { return dom_.boolean(v); }
+  bool number_integer(number_integer_t v) override { return dom_.number_integer(v); }
+  bool number_unsigned(number_unsigned_t v) override { return dom_.number_unsigned(v); }
+  bool number_float(number_float_t v, const string_t& s) override {
+    return dom_.number_float(v, s);
   }
+  bool string(string_t& v) override { return dom_.string(v); }
+  bool binary(binary_t& v) override { return dom_.binary(v); }
+  bool start_object(std::size_t n) override { return Open(true) && dom_.start_object(n); }
+  bool start_array(std::size_t n) override { return Open(false) && dom_.start_array(n); }
+  bool end_object() override {
+    frames_.pop_back();
+    return dom_.end_object();
+  }
+  bool end_array() override {
+    frames_.pop_back();
+    return dom_.end_array();
+  }
+  bool key(string_t& k) override {
+    Frame& frame = frames_.back();
+    frame.last_key = k;
+    if (!frame.keys.insert(k).second && !out_.duplicate) out_.duplicate = Join(Path(), k);
+    return dom_.key(k);
+  }
+  bool parse_error(std::size_t position, const std::string&,
+                   const nlohmann::detail::exception& e) override {
+    // Line and column of the byte nlohmann stopped at (1-based).
+    const std::size_t at = std::min<std::size_t>(position > 0 ? position - 1 : 0, json_.size());
+    const std::size_t line = 1 + std::count(json_.begin(), json_.begin() + at, '\n');
+    const std::size_t line_start = json_.rfind('\n', at == 0 ? 0 : at - 1);
+    const std::size_t column = at - (line_start == std::string::npos ? 0 : line_start + 1) + 1;
+    // nlohmann's text after its "[json.exception.parse_error.101] parse error at ...: " (or its
+    // "[json.exception.out_of_range.406] " before a number too large for a double).
+    std::string what = e.what();
+    const auto syntax = what.find("syntax error");
+    if (syntax != std::string::npos) {
+      what = what.substr(syntax) + "; trailing commas and comments are not JSON";
+    } else if (const auto p = what.find("] "); p != std::string::npos) {
+      what = what.substr(p + 2);
+    }
+    Fail("not valid JSON at line " + std::to_string(line) + ", column " + std::to_string(column) +
+         " (" + what + ")");
+    return false;
+  }
+
+ private:
+  struct Frame {
+    std::string segment;  // the key this value is under in its parent object, or "[]"
+    bool object = false;
+    std::set<std::string> keys;
+    std::string last_key;
+  };
+
+  static std::string Join(const std::string& path, const std::string& key) {
+    return path.empty() ? key : path + "." + key;
+  }
+
+  // The path of the innermost open value ("a.b[].c"), built only for a message.
+  std::string Path() const {
+    std::string path;
+    for (std::size_t i = 1; i < frames_.size(); ++i) {
+      path = frames_[i].segment == "[]" ? path + "[]" : Join(path, frames_[i].segment);
+    }
+    return path;
+  }
+
+  bool Open(bool object) {
+    if (frames_.size() == kMaxJsonDepth) {
+      Fail("nested deeper than " + std::to_string(kMaxJsonDepth) + " levels");
+      return false;
+    }
+    std::string segment;
+    if (!frames_.empty()) segment = frames_.back().object ? frames_.back().last_key : "[]";
+    frames_.push_back({std::move(segment), object, {}, {}});
+    return true;
+  }
+
+  void Fail(const std::string& what) {
+    const std::string where = Path();
+    out_.syntax_error = (where.empty() ? "" : where + ": ") + what;
+  }
+
+  const std::string& json_;
+  PathParse& out_;
+  nlohmann::detail::json_sax_dom_parser<nlohmann::json> dom_;
+  std::vector<Frame> frames_;
+};
+
+PathParse ParseWithPaths(const std::string& json) {
+  PathParse out;
+  PathSax sax(json, out);
+  nlohmann::json::sax_parse(json, &sax);
   return out;
 }
 

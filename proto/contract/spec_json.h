@@ -16,10 +16,15 @@
 
 namespace probebake::contract {
 
+// The deepest nesting of objects and lists a spec or batch file may have (the top object is level
+// 1; no field is deeper than 5). Deeper text is refused before it is read further.
+inline constexpr std::size_t kMaxJsonDepth = 32;
+
 // Throws BadInputError("spec: <path>: <what is wrong>"): a key given twice in one object
 // ("spec: irradiance.size: the key is given twice"), text that is not JSON (with its line and
-// column), a value of the wrong JSON type ("spec: irradiance.size: a number is expected, not a
-// string (\"32\")"), an unknown field ("spec: irradiance.szie: unknown field; did you mean
+// column; a number too large for a double is not JSON either), nesting deeper than kMaxJsonDepth, a
+// value of the wrong JSON type ("spec: irradiance.size: a number is expected, not a string
+// (\"32\")"), an unknown field ("spec: irradiance.szie: unknown field; did you mean
 // \"size\"?").
 v1::BakeSpec ParseSpecJson(const std::string& json);
 

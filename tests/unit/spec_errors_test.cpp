@@ -2,9 +2,13 @@
 // kInvalidSpec with a message naming the field path; good specs convert to the documented
 // engine values.
 #include <gtest/gtest.h>
+#include <unistd.h>
 
+#include <filesystem>
+#include <fstream>
 #include <string>
 
+#include "contract/batch_file.h"
 #include "contract/spec_json.h"
 #include "engine/base/errors.h"
 #include "engine/job/job.h"
@@ -118,6 +122,11 @@ const std::vector<BadSpec>& BadSpecs() {
       BadSpec{"{\"sh\": {\"order\": 3},\n \"pixel\": \"half\",\n}", {"not valid JSON at line 3"}},
       BadSpec{R"({"sh": {"order": 3} /* bands */})", {"not valid JSON"}},
       BadSpec{R"([{"sh": {}}])", {"spec: a JSON object is expected"}},
+      // a number beyond a double's range is no JSON number (nlohmann's out_of_range 406); the
+      // column is that of the last character read, as for syntax errors
+      BadSpec{"{\"irradiance\": {\"size\": 8,\n \"tolerance\": 1e999}}",
+              {"spec: irradiance: not valid JSON at line 2, column 19 (number overflow parsing "
+               "'1e999')"}},
       // an unknown field names the closest known one of its message, when it is close
       BadSpec{R"({"irradiance": {"szie": 8}})",
               {"spec: irradiance.szie: unknown field; did you mean \"size\"?"}},
@@ -186,6 +195,42 @@ TEST(SpecErrors, DuplicateKeyPaths) {
   // The same key in different objects is fine; text that does not parse is left to the parser.
   EXPECT_FALSE(contract::FirstDuplicateKey(R"({"a": {"x": 1}, "b": {"x": 1}})").has_value());
   EXPECT_FALSE(contract::FirstDuplicateKey(R"({"a": )").has_value());
+}
+
+// Nesting beyond contract::kMaxJsonDepth is refused where it passes the limit, before the rest
+// of the text is read (a file of 100k nested lists would otherwise take seconds and gigabytes).
+TEST(SpecErrors, DeepNestingIsRefused) {
+  const std::size_t depth = 100000;
+  const std::string deep =
+      R"({"scene": {"materials": )" + std::string(depth, '[') + std::string(depth, ']') + "}}";
+  // Levels 1 to 3 are the top object, scene and materials; the lists inside fill the rest.
+  std::string path = "scene.materials";
+  for (std::size_t level = 4; level <= contract::kMaxJsonDepth; ++level) path += "[]";
+  EXPECT_EQ(SpecError(deep), "spec: " + path + ": nested deeper than 32 levels");
+  // The deepest nesting allowed reads (and is then refused for what it holds, not its depth).
+  const std::string at_limit =
+      std::string(contract::kMaxJsonDepth - 1, '[') + std::string(contract::kMaxJsonDepth - 1, ']');
+  const std::string inner = R"({"scene": )" + at_limit + "}";
+  EXPECT_EQ(SpecError(inner).find("nested deeper"), std::string::npos) << SpecError(inner);
+}
+
+// The batch file is read by the same strict parser (proto/contract/batch_file.cpp).
+TEST(SpecErrors, BatchFileNumberOutOfRange) {
+  const std::filesystem::path file = std::filesystem::temp_directory_path() /
+                                     ("spec_errors_batch_" + std::to_string(::getpid()) + ".json");
+  std::ofstream(file) << R"({"spec": {"sh": {}}, "probes": [{"name": "a", "file": "a.exr",
+      "position": [0, 1e999, 0]}]})";
+  std::string msg;
+  try {
+    contract::LoadBatchFile(file.string());
+  } catch (const contract::BadInputError& e) {
+    msg = e.what();
+  }
+  std::filesystem::remove(file);
+  EXPECT_NE(msg.find("batch: probes[].position: not valid JSON at line 2, column 27 (number "
+                     "overflow parsing '1e999')"),
+            std::string::npos)
+      << msg;
 }
 
 TEST(SpecConvert, GoodSpecGivesTheDocumentedJob) {
