@@ -4,6 +4,7 @@
 #include <google/protobuf/util/json_util.h>
 
 #include <algorithm>
+#include <map>
 #include <nlohmann/json.hpp>
 #include <set>
 #include <vector>
@@ -216,10 +217,16 @@ void CheckValue(const nlohmann::json& v, const FieldDescriptor& field, const std
 // with the closest known one. What it lets through, protobuf's parser then reads.
 void CheckMessage(const nlohmann::json& value, const Descriptor& message, const std::string& path,
                   const std::string& what) {
+  // protobuf's parser keeps the last of "lod_mapping" and "lodMapping" silently.
+  std::map<const FieldDescriptor*, std::string> seen;  // field -> the key it was given under
   for (const auto& [key, v] : value.items()) {
     const std::string here = path.empty() ? key : path + "." + key;
     const FieldDescriptor* field = FieldNamed(message, key);
     if (!field) throw BadInputError(what + ": " + UnknownFieldMessage(here, key, message));
+    if (const auto [it, first] = seen.emplace(field, key); !first) {
+      throw BadInputError(what + ": " + here + ": the field is given twice (" + it->second +
+                          " and " + key + ")");
+    }
     if (v.is_null()) continue;  // proto3 JSON: null is the field's default
     if (field->is_map()) continue;
     if (!field->is_repeated()) {

@@ -127,6 +127,10 @@ const std::vector<BadSpec>& BadSpecs() {
       BadSpec{"{\"irradiance\": {\"size\": 8,\n \"tolerance\": 1e999}}",
               {"spec: irradiance: not valid JSON at line 2, column 19 (number overflow parsing "
                "'1e999')"}},
+      // one field under its two names: protobuf's parser would keep the last one silently
+      BadSpec{R"({"specular": {"lobe": "ggx", "lod_mapping": "fixed", "lodMapping": "fixed"}})",
+              {"spec: specular.lod_mapping: the field is given twice (lodMapping and "
+               "lod_mapping)"}},
       // an unknown field names the closest known one of its message, when it is close
       BadSpec{R"({"irradiance": {"szie": 8}})",
               {"spec: irradiance.szie: unknown field; did you mean \"size\"?"}},
