@@ -174,6 +174,7 @@ std::string KindOf(const nlohmann::json& v) {
   if (v.is_number()) return "a number (" + v.dump() + ")";
   if (v.is_boolean()) return std::string("a boolean (") + (v.get<bool>() ? "true" : "false") + ")";
   if (v.is_array()) return "a list";
+  if (v.is_null()) return "null";
   return "an object";
 }
 

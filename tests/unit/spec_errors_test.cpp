@@ -122,6 +122,9 @@ const std::vector<BadSpec>& BadSpecs() {
       BadSpec{"{\"sh\": {\"order\": 3},\n \"pixel\": \"half\",\n}", {"not valid JSON at line 3"}},
       BadSpec{R"({"sh": {"order": 3} /* bands */})", {"not valid JSON"}},
       BadSpec{R"([{"sh": {}}])", {"spec: a JSON object is expected"}},
+      BadSpec{"null", {"spec: a JSON object is expected, not null"}},
+      BadSpec{R"({"specular": {"lobe": "ggx", "levels": [null]}})",
+              {"spec: specular.levels[0]: an object is expected, not null"}},
       // a number beyond a double's range is no JSON number (nlohmann's out_of_range 406); the
       // column is that of the last character read, as for syntax errors
       BadSpec{"{\"irradiance\": {\"size\": 8,\n \"tolerance\": 1e999}}",
