@@ -1,12 +1,13 @@
 # probebake_engine: the engine's layers (engine/CMakeLists.txt). No network code.
 add_subdirectory(engine)
 
-# probebake_spec: the proto spec <-> engine job conversion and the exit code of each engine
-# failure (protobuf, no gRPC calls).
+# probebake_spec: the proto spec <-> engine job conversion and the exit code and gRPC status of
+# each engine failure (protobuf, no gRPC calls).
 add_library(probebake_spec STATIC
   service/exit_codes.cpp
   service/plan_convert.cpp
-  service/spec_convert.cpp)
+  service/spec_convert.cpp
+  service/status.cpp)
 target_include_directories(probebake_spec PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 target_compile_options(probebake_spec PRIVATE ${PROBEBAKE_WARNINGS})
 target_link_libraries(probebake_spec PUBLIC probebake_engine probebake_proto probebake_contract)
@@ -39,7 +40,6 @@ add_library(probebake_service STATIC
   service/logger.cpp
   service/metrics.cpp
   service/scheduler.cpp
-  service/status.cpp
   service/upload_assembler.cpp
   service/uploads.cpp)
 target_include_directories(probebake_service PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})

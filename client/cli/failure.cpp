@@ -2,7 +2,6 @@
 
 #include <cstdio>
 #include <mutex>
-#include <nlohmann/json.hpp>
 
 #include "contract/exit_codes.h"
 
@@ -36,20 +35,9 @@ const std::optional<Failure>& LastFailure() { return Last(); }
 
 std::string ExitEventLine(int exit_code) {
   std::lock_guard lock(mutex);
-  std::string status(contract::ExitCodeName(exit_code)), message;
-  if (Last() && Last()->exit_code == exit_code) {
-    status = Last()->status;
-    message = Last()->message;
-  } else {
-    for (const contract::ExitCodeRow& r : contract::ExitCodeTable())
-      if (static_cast<int>(r.code) == exit_code) message = std::string(r.meaning);
-  }
-  const nlohmann::ordered_json e = {{"exit",
-                                     {{"code", exit_code},
-                                      {"name", std::string(contract::ExitCodeName(exit_code))},
-                                      {"status", status},
-                                      {"message", message}}}};
-  return e.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
+  if (Last() && Last()->exit_code == exit_code)
+    return contract::ExitEventLine(exit_code, Last()->status, Last()->message);
+  return contract::ExitEventLine(exit_code, "", "");
 }
 
 }  // namespace probebake::cli

@@ -1,5 +1,6 @@
 #include "contract/exit_codes.h"
 
+#include <nlohmann/json.hpp>
 #include <string>
 
 namespace probebake::contract {
@@ -85,6 +86,21 @@ std::string_view StatusCodeName(grpc::StatusCode code) {
     default:
       return "UNKNOWN";
   }
+}
+
+std::string ExitEventLine(int exit_code, std::string_view status, std::string_view message) {
+  std::string text(message);
+  if (text.empty()) {
+    for (const ExitCodeRow& r : ExitCodeTable())
+      if (static_cast<int>(r.code) == exit_code) text = std::string(r.meaning);
+  }
+  const std::string name(ExitCodeName(exit_code));
+  const nlohmann::ordered_json e = {{"exit",
+                                     {{"code", exit_code},
+                                      {"name", name},
+                                      {"status", status.empty() ? name : std::string(status)},
+                                      {"message", text}}}};
+  return e.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
 }
 
 }  // namespace probebake::contract

@@ -45,6 +45,12 @@ std::string_view ExitCodeName(int code);
 // indented line per code.
 std::string ExitCodeHelp();
 
+// The exit event that ends the --json output of a command failing with `exit_code` (not 0), in both
+// command lines (client/cli/README.md, "--json"): {"exit": {"code", "name", "status", "message"}}
+// on one line, without a newline; an empty `status` is the code's name and an empty `message` its
+// meaning.
+std::string ExitEventLine(int exit_code, std::string_view status, std::string_view message);
+
 // The exit code a failed call with `code` ends a command with.
 inline ExitCode ExitCodeForStatus(grpc::StatusCode code) {
   switch (code) {

@@ -12,6 +12,7 @@
 #include "engine/planner/plan.h"
 #include "service/exit_codes.h"
 #include "service/spec_convert.h"
+#include "service/status.h"
 
 namespace probebake::commands {
 
@@ -51,10 +52,24 @@ int RunPlanCommand(const PlanCommandOptions& options) {
     }
     return service::kExitOk;
   } catch (const engine::EngineError& e) {
-    std::fprintf(stderr, "plan: error [%s]: %s\n",
-                 std::string(engine::ErrorCodeName(e.code())).c_str(), e.what());
-    return service::ExitCodeFor(e.code());
+    return ReportCommandFailure("plan", options.json, e);
+  } catch (const std::exception& e) {
+    return ReportCommandFailure("plan", options.json,
+                                engine::EngineError(engine::ErrorCode::kInternal, e.what()));
   }
+}
+
+int ReportCommandFailure(const char* command, bool json, const engine::EngineError& e) {
+  std::fprintf(stderr, "%s: error [%s]: %s\n", command,
+               std::string(engine::ErrorCodeName(e.code())).c_str(), e.what());
+  const int exit_code = service::ExitCodeFor(e.code());
+  if (json) {
+    std::printf("%s\n",
+                contract::ExitEventLine(
+                    exit_code, service::StatusCodeName(service::StatusCodeFor(e.code())), e.what())
+                    .c_str());
+  }
+  return exit_code;
 }
 
 }  // namespace probebake::commands

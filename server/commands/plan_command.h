@@ -5,6 +5,7 @@
 
 #include <string>
 
+#include "engine/base/errors.h"
 #include "engine/image/image.h"
 
 namespace probebake::commands {
@@ -23,5 +24,10 @@ struct PlanCommandOptions {
 
 // Returns the exit code: 0, 3 for an invalid spec / probe (the message names the field).
 int RunPlanCommand(const PlanCommandOptions& options);
+
+// How `plan` and `validate` end a failure: "<command>: error [KIND]: message" on stderr and, with
+// --json, the exit event both command lines end a failed --json output with
+// (contract::ExitEventLine) as stdout's last line. Returns the exit code.
+int ReportCommandFailure(const char* command, bool json, const engine::EngineError& e);
 
 }  // namespace probebake::commands

@@ -74,9 +74,10 @@ int RunValidateCommand(const ValidateCommandOptions& options) {
           {"valid", false}, {"error", engine::ErrorCodeName(e.code())}, {"message", e.what()}};
       std::printf("%s\n", report.dump().c_str());
     }
-    std::fprintf(stderr, "validate: error [%s]: %s\n",
-                 std::string(engine::ErrorCodeName(e.code())).c_str(), e.what());
-    return service::ExitCodeFor(e.code());
+    return ReportCommandFailure("validate", options.json, e);
+  } catch (const std::exception& e) {
+    return ReportCommandFailure("validate", options.json,
+                                engine::EngineError(engine::ErrorCode::kInternal, e.what()));
   }
 }
 

@@ -481,6 +481,11 @@ TEST_F(CliTest, JsonFailuresEndWithAnExitEvent) {
               5, "cancelled", "");
   expect_exit(Cli({"status", "job-0123456789abcdef", "--server", server, "--json"}), 3, "bad_input",
               "");
+  // plan and validate run probebaked's commands, which end a failure with the same event.
+  expect_exit(Cli({"plan", work_ / "bad.json", "--json"}), 3, "bad_input", "irradiance.size");
+  expect_exit(Cli({"validate", "--spec", work_ / "bad.json", "--json"}), 3, "bad_input",
+              "irradiance.size");
+  expect_exit(Cli({"plan", work_ / "missing.json", "--json"}), 3, "bad_input", "missing.json");
   const ProcessResult ok = Cli({"bake", work_ / "probe.exr", "--spec", work_ / "small.json",
                                 "--out", work_ / "ok", "--server", server, "--json"});
   ASSERT_EQ(ok.exit_code, 0) << ok.err;
