@@ -43,6 +43,12 @@ std::string EtaText(double elapsed_seconds, double start_total, double total) {
 }
 
 void EventPrinter::Print(const v1::BakeEvent& e) {
+  if (e.has_started()) {
+    // A new run of the job (--retries bakes again): its stages and its ETA start over.
+    last_stage_ = -1;
+    progress_start_.reset();
+    start_total_ = 0.0;
+  }
   switch (mode_) {
     case Mode::kQuiet:
       return;
