@@ -578,8 +578,9 @@ std::string VersionText(const CommonOptions& common) {
   std::string text = std::string("probebake ") + PROBEBAKE_VERSION + " (protocol " +
                      v1::ProbeBake::service_full_name() + ")\n";
   try {
-    ServerTarget target = ResolveServer(common.server, common.credentials);
-    target.local = false;  // ask, never start a daemon
+    // Ask, never start a daemon nor make its folder.
+    ServerTarget target = ResolveServer(common.server, common.credentials, false);
+    target.local = false;
     const std::string address = target.address;
     auto stub = v1::ProbeBake::NewStub(Connect(target, false));
     grpc::ClientContext context;
@@ -591,6 +592,8 @@ std::string VersionText(const CommonOptions& common) {
     text += "  engine         " + info.engine_version() + "\n";
     text += "  kernel digest  " + info.kernel_digest() + "\n";
     text += "  device         " + info.device();
+  } catch (const AuthError& e) {
+    text += std::string("server: answered and refused the credentials (") + e.what() + ")";
   } catch (const ConnectError& e) {
     text += std::string("server: none answered (") + e.what() + ")";
   }

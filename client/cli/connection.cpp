@@ -70,7 +70,8 @@ void Fill(std::string& value, const char* env, const nlohmann::json& config, con
 
 }  // namespace
 
-ServerTarget ResolveServer(const std::string& flag, ClientCredentials flags) {
+ServerTarget ResolveServer(const std::string& flag, ClientCredentials flags,
+                           bool create_local_folder) {
   const nlohmann::json config = ClientConfig();
   ClientCredentials credentials = std::move(flags);
   Fill(credentials.token, "PROBEBAKE_TOKEN", config, "token");
@@ -82,7 +83,7 @@ ServerTarget ResolveServer(const std::string& flag, ClientCredentials flags) {
   Fill(address, "PROBEBAKE_SERVER", config, "server");
   if (address.empty()) {
     try {
-      return {"unix:" + contract::LocalSocketPath(), true, credentials};
+      return {"unix:" + contract::LocalSocketPath(create_local_folder), true, credentials};
     } catch (const contract::LocalSocketError& e) {
       throw ConnectError(e.what());
     }

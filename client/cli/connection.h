@@ -57,8 +57,10 @@ struct ServerTarget {
 
 // `flag` is the --server value ("" if not given). A path starting with '/' means a unix socket.
 // `flags`: what the command line gave; the rest is filled from the environment and the config
-// file. Throws ConnectError for an unreadable config file.
-ServerTarget ResolveServer(const std::string& flag, ClientCredentials flags = {});
+// file. Throws ConnectError for an unreadable config file. `create_local_folder` false: the
+// per-user socket's folder is not created when missing (contract::LocalSocketPath).
+ServerTarget ResolveServer(const std::string& flag, ClientCredentials flags = {},
+                           bool create_local_folder = true);
 
 // The probebaked binary: $PROBEBAKED, else next to this program, else on PATH. Throws ConnectError.
 std::string FindDaemonBinary();

@@ -9,17 +9,19 @@
 
 namespace probebake::contract {
 
-std::string LocalSocketPath() {
+std::string LocalSocketPath(bool create_folder) {
   std::string dir;
   if (const char* xdg = std::getenv("XDG_RUNTIME_DIR"); xdg && *xdg) {
     dir = std::string(xdg) + "/probebake";
   } else {
     dir = "/tmp/probebake-" + std::to_string(::getuid());
   }
-  if (::mkdir(dir.c_str(), 0700) != 0 && errno != EEXIST) {
+  struct stat st {};
+  if (!create_folder) {
+    if (::lstat(dir.c_str(), &st) != 0 && errno == ENOENT) return dir + "/probebaked.sock";
+  } else if (::mkdir(dir.c_str(), 0700) != 0 && errno != EEXIST) {
     throw LocalSocketError(dir + ": cannot create: " + std::strerror(errno));
   }
-  struct stat st {};
   if (::lstat(dir.c_str(), &st) != 0 || !S_ISDIR(st.st_mode)) {
     throw LocalSocketError(dir + ": not a folder");
   }

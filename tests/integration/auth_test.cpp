@@ -112,6 +112,15 @@ TEST_F(AuthTest, TokensAndTlsKeepEachTeamsJobsItsOwn) {
                   work / "out", "--server", tcp, "--ca", pki_->ca},
                  {{"PROBEBAKE_TOKEN", std::nullopt}, {"PROBEBAKE_CONFIG", std::nullopt}});
   EXPECT_EQ(refused.exit_code, 9) << refused.err;
+  // --version says the server answered and refused, not that none answered.
+  const ProcessResult version =
+      RunProcess({PROBEBAKE_BIN, "--version"}, {{"PROBEBAKE_TOKEN", std::nullopt},
+                                                {"PROBEBAKE_CONFIG", std::nullopt},
+                                                {"PROBEBAKE_SERVER", tcp},
+                                                {"PROBEBAKE_CA", pki_->ca}});
+  EXPECT_EQ(version.exit_code, 0) << version.err;
+  EXPECT_NE(version.out.find("server: answered and refused the credentials"), std::string::npos)
+      << version.out;
   const ProcessResult baked =
       RunProcess({PROBEBAKE_BIN, "bake", work / "probe.exr", "--spec", work / "spec.json", "--out",
                   work / "out", "--server", tcp, "--ca", pki_->ca, "--json"},

@@ -544,8 +544,9 @@ TEST_F(CliTest, DefaultChainAndPresets) {
 }
 
 // --version: both programs' versions; the CLI adds the server's when one answers and says so
-// when none does (it starts none); probebaked adds the engine version, the cache key's encoding,
-// the kernel digest and the device. --help lists every exit code of the table.
+// when none does (it starts none, and makes no folder for the per-user socket); probebaked adds the
+// engine version, the cache key's encoding, the kernel digest and the device. --help lists every
+// exit code of the table.
 TEST_F(CliTest, VersionAndExitCodesInHelp) {
   Daemon d({"127.0.0.1:0"});
   ProcessResult r = Cli({"--version"}, {{"PROBEBAKE_SERVER", d.addresses()[0]}});
@@ -567,6 +568,17 @@ TEST_F(CliTest, VersionAndExitCodesInHelp) {
   EXPECT_EQ(r.exit_code, 0) << r.err;
   EXPECT_NE(r.out.find("server: none answered"), std::string::npos) << r.out;
   EXPECT_FALSE(fs::exists(work_ / "nobody.sock"));
+  // No server named: the per-user socket is asked, and neither its folder nor a daemon is made
+  // (a daemon started there would have made the folder for its socket).
+  fs::create_directories(work_ / "run");
+  fs::permissions(work_ / "run", fs::perms::owner_all);
+  r = Cli({"--version"}, {{"PROBEBAKE_SERVER", std::nullopt},
+                          {"PROBEBAKE_CONFIG", std::nullopt},
+                          {"XDG_RUNTIME_DIR", work_ / "run"}});
+  EXPECT_EQ(r.exit_code, 0) << r.err;
+  EXPECT_NE(r.out.find("server: none answered"), std::string::npos) << r.out;
+  EXPECT_NE(r.out.find(work_ / "run/probebake/probebaked.sock"), std::string::npos) << r.out;
+  EXPECT_TRUE(fs::is_empty(work_ / "run"));
 
   r = RunProcess({PROBEBAKED_BIN, "--version"});
   ASSERT_EQ(r.exit_code, 0) << r.err;
