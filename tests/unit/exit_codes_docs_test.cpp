@@ -1,6 +1,7 @@
 // The exit-code table of proto/contract/exit_codes.cpp is the one source of the codes: the status
 // list of each row must be what ExitCodeForStatus maps, and the two README tables (README.md,
-// "Exit codes"; client/cli/README.md, "Exit codes") must list the same statuses and names.
+// "Exit codes"; client/cli/README.md, "Exit codes") must list the same meanings, statuses and
+// names.
 #include <gtest/gtest.h>
 
 #include <fstream>
@@ -57,9 +58,19 @@ TEST(ExitCodeDocs, EachRowListsTheStatusesThatMapToIt) {
 }
 
 struct DocRow {
-  std::string name;  // "" when the table has no name column
+  std::string name;     // "" when the table has no name column
+  std::string meaning;  // the cell's text without its Markdown code quotes
   std::set<std::string> statuses;
 };
+
+// `cell` without the spaces around it and without backticks.
+std::string PlainText(const std::string& cell) {
+  std::string out;
+  for (const char c : cell)
+    if (c != '`') out += c;
+  const std::size_t a = out.find_first_not_of(' '), b = out.find_last_not_of(' ');
+  return a == std::string::npos ? "" : out.substr(a, b - a + 1);
+}
 
 // The rows "| <code> | ... |" of the first table after `heading` in `path`.
 std::map<int, DocRow> ReadTable(const std::string& path, const std::string& heading) {
@@ -94,6 +105,7 @@ std::map<int, DocRow> ReadTable(const std::string& path, const std::string& head
       const std::size_t a = cells[1].find('`'), b = cells[1].rfind('`');
       if (a != std::string::npos && b > a) r.name = cells[1].substr(a + 1, b - a - 1);
     }
+    if (cells.size() >= 3) r.meaning = PlainText(cells[cells.size() - 2]);
     r.statuses = StatusNames(cells.back());
     rows[std::stoi(cells[0])] = r;
   }
@@ -113,6 +125,7 @@ void ExpectTableMatches(const std::string& path, const std::string& heading, boo
     EXPECT_EQ(it->second.statuses, StatusNames(std::string(row.statuses)))
         << path << ": exit code " << row.code;
     if (names) EXPECT_EQ(it->second.name, row.name) << path << ": exit code " << row.code;
+    EXPECT_EQ(it->second.meaning, row.meaning) << path << ": exit code " << row.code;
   }
 }
 
