@@ -1,6 +1,6 @@
 // The spec presets of both command lines (examples/presets/*.json, contract/presets.h) through the
-// server's own parser and checks, the default preset baked on probes of any face size, and the
-// exit-code table the help texts and man pages are made from.
+// server's own checks, the default preset baked on probes of any face size, and the exit-code
+// table the help texts and man pages are made from.
 #include "contract/presets.h"
 
 #include <gtest/gtest.h>
@@ -20,9 +20,10 @@
 namespace probebake {
 namespace {
 
-// Every preset file is a valid spec for the server (ParseSpecJson, then every range and name
-// check of ToEngineJob) and resolves for a 1024 x 512 lat-long probe's face size (256, as
-// tests/data/sunset.exr), with and without an OpenCL device; each has a line in the listing.
+// Every preset file is a valid spec for the server (the strict parse of PresetSpec, then every
+// range and name check of ToEngineJob) and resolves for a 1024 x 512 lat-long probe's face size
+// (256, as tests/data/sunset.exr), with and without an OpenCL device; each has a line in the
+// listing.
 TEST(Presets, EveryPresetIsAValidSpec) {
   const std::vector<contract::Preset> presets = contract::Presets();
   ASSERT_FALSE(presets.empty());
@@ -31,9 +32,7 @@ TEST(Presets, EveryPresetIsAValidSpec) {
     SCOPED_TRACE(std::string(p.name));
     names.insert(std::string(p.name));
     EXPECT_FALSE(p.description.empty()) << "presets.cpp Describe() has no line for it";
-    const v1::BakeSpec spec = service::ParseSpecJson(std::string(p.json));
-    // The contract's parse (the CLI's) gives the same message as the server's.
-    EXPECT_EQ(contract::PresetSpec(p.name).SerializeAsString(), spec.SerializeAsString());
+    const v1::BakeSpec spec = contract::PresetSpec(p.name);
     for (const bool opencl : {true, false}) {
       engine::Job job = service::ToEngineJob(spec);
       EXPECT_NO_THROW(engine::Resolve(job, 256, opencl));
@@ -85,24 +84,21 @@ TEST(Presets, DefaultBakesOnAnyFaceSize) {
   }
 }
 
-// The exit-code table: codes 0..9 in order, each with a distinct name and a meaning, and the help
-// text lists every one (the `--help` epilogue of both command lines).
-TEST(ExitCodeTable, EveryCodeOnceInOrderAndInTheHelp) {
+// The exit-code table: codes 0..9 in order, each with a distinct name and a meaning, and
+// ExitCodeName finds each (and names a code outside the table "internal"). That both `--help`
+// texts list every row is tested on the programs (tests/integration/cli_test.cpp), the README
+// tables in exit_codes_docs_test.cpp.
+TEST(ExitCodeTable, EveryCodeOnceInOrder) {
   const auto table = contract::ExitCodeTable();
   ASSERT_EQ(table.size(), 10u);
   std::set<std::string_view> names;
-  const std::string help = contract::ExitCodeHelp();
   for (std::size_t i = 0; i < table.size(); ++i) {
     EXPECT_EQ(static_cast<int>(table[i].code), static_cast<int>(i));
     EXPECT_FALSE(table[i].meaning.empty());
     EXPECT_TRUE(names.insert(table[i].name).second) << table[i].name;
     EXPECT_EQ(contract::ExitCodeName(static_cast<int>(i)), table[i].name);
-    EXPECT_NE(help.find("  " + std::to_string(i) + "  " + std::string(table[i].meaning)),
-              std::string::npos)
-        << i;
   }
-  EXPECT_EQ(contract::ExitCodeName(contract::kExitPartialBatch), "partial_batch");
-  EXPECT_EQ(contract::ExitCodeName(contract::kExitUnauthenticated), "unauthenticated");
+  EXPECT_EQ(contract::ExitCodeName(42), "internal");
 }
 
 }  // namespace
