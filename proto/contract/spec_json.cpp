@@ -258,7 +258,7 @@ std::optional<std::string> ClosestName(const std::string& name,
       closest = k;
     }
   }
-  // Close: at most two edits, and at most a third of the letters.
+  // Close: at most two edits, and at most a third of the longer name's letters.
   if (!closest || best > 2 || 3 * best > std::max(name.size(), closest->size()))
     return std::nullopt;
   return closest;

@@ -38,7 +38,7 @@ void ParseJsonStrictly(const std::string& json, google::protobuf::Message& messa
 std::optional<std::string> FirstDuplicateKey(const std::string& json);
 
 // The name of `known` closest to `name` by edit distance (docs/CONVENTIONS.md, "The job spec"),
-// when it is at most two edits and at most a third of the letters away; else nullopt.
+// when it is at most two edits and at most a third of the longer name's letters away; else nullopt.
 std::optional<std::string> ClosestName(const std::string& name,
                                        const std::vector<std::string>& known);
 
