@@ -60,16 +60,7 @@ int main(int argc, char** argv) {
       commands::AddCacheCommand(app), commands::AddValidateCommand(app),
       commands::AddPlanCommand(app),  daemon::AddServeCommand(app, PROBEBAKE_VERSION),
       daemon::AddHealthCommand(app)};
-  // Hidden: what the build installs (client/cli/CMakeLists.txt).
-  std::string shell;
-  CLI::App* completion_cmd =
-      app.add_subcommand("completion", "A shell completion script (bash or zsh) on stdout");
-  completion_cmd->add_option("shell", shell, "bash or zsh")
-      ->required()
-      ->check(CLI::IsMember({"bash", "zsh"}));
-  completion_cmd->group("");
-  CLI::App* man_cmd = app.add_subcommand("man", "The man page probebaked.1 on stdout");
-  man_cmd->group("");
+  const contract::DocCommands docs(app, PROBEBAKE_VERSION);
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -77,16 +68,7 @@ int main(int argc, char** argv) {
     return rc == 0 ? 0 : service::kExitUsage;
   }
   try {
-    if (*completion_cmd) {
-      std::fputs(
-          (shell == "bash" ? contract::BashCompletion(app) : contract::ZshCompletion(app)).c_str(),
-          stdout);
-      return service::kExitOk;
-    }
-    if (*man_cmd) {
-      std::fputs(contract::ManPage(app, PROBEBAKE_VERSION).c_str(), stdout);
-      return service::kExitOk;
-    }
+    if (docs.Run()) return service::kExitOk;
     for (const commands::Subcommand& s : subcommands)
       if (*s.command) return s.run();
   } catch (const std::exception& e) {

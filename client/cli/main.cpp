@@ -153,16 +153,7 @@ int Run(int argc, char** argv, probebake::cli::InterruptWatcher& interrupt, bool
   presets_cmd->add_option("name", preset_name, "A preset to print")
       ->check(CLI::IsMember(preset_names));
 
-  // Hidden: what the build installs (share/bash-completion, share/zsh/site-functions, man1).
-  std::string shell;
-  CLI::App* completion_cmd =
-      app.add_subcommand("completion", "A shell completion script (bash or zsh) on stdout");
-  completion_cmd->add_option("shell", shell, "bash or zsh")
-      ->required()
-      ->check(CLI::IsMember({"bash", "zsh"}));
-  completion_cmd->group("");
-  CLI::App* man_cmd = app.add_subcommand("man", "The man page probebake.1 on stdout");
-  man_cmd->group("");
+  const probebake::contract::DocCommands docs(app, PROBEBAKE_VERSION);
 
   const auto usage = [](const std::string& message) {
     return ReportFailure(probebake::contract::kExitUsage, "usage", message);
@@ -177,16 +168,7 @@ int Run(int argc, char** argv, probebake::cli::InterruptWatcher& interrupt, bool
   }
   json_mode = common.json;
   try {
-    if (*completion_cmd) {
-      const std::string text = shell == "bash" ? probebake::contract::BashCompletion(app)
-                                               : probebake::contract::ZshCompletion(app);
-      std::fputs(text.c_str(), stdout);
-      return probebake::contract::kExitOk;
-    }
-    if (*man_cmd) {
-      std::fputs(probebake::contract::ManPage(app, PROBEBAKE_VERSION).c_str(), stdout);
-      return probebake::contract::kExitOk;
-    }
+    if (docs.Run()) return probebake::contract::kExitOk;
     if (*presets_cmd) return RunPresets(preset_name);
     if (*bake_cmd && !batch_file.empty()) {
       if (!bake.probe.empty() || !bake.spec.empty() || !bake.preset.empty()) {

@@ -2,6 +2,7 @@
 
 #include <CLI/CLI.hpp>
 #include <cctype>
+#include <cstdio>
 #include <vector>
 
 #include "contract/exit_codes.h"
@@ -215,6 +216,29 @@ std::string ManPage(const CLI::App& app, std::string_view version) {
   s += ".SH SEE ALSO\n";
   s += name == "probebake" ? ".BR probebaked (1)\n" : ".BR probebake (1)\n";
   return s;
+}
+
+DocCommands::DocCommands(CLI::App& app, std::string_view version) : app_(app), version_(version) {
+  completion_ =
+      app.add_subcommand("completion", "A shell completion script (bash or zsh) on stdout");
+  completion_->add_option("shell", shell_, "bash or zsh")
+      ->required()
+      ->check(CLI::IsMember({"bash", "zsh"}));
+  completion_->group("");
+  man_ = app.add_subcommand("man", "The man page " + app.get_name() + ".1 on stdout");
+  man_->group("");
+}
+
+bool DocCommands::Run() const {
+  if (*completion_) {
+    std::fputs((shell_ == "bash" ? BashCompletion(app_) : ZshCompletion(app_)).c_str(), stdout);
+    return true;
+  }
+  if (*man_) {
+    std::fputs(ManPage(app_, version_).c_str(), stdout);
+    return true;
+  }
+  return false;
 }
 
 }  // namespace probebake::contract

@@ -24,4 +24,25 @@ std::string ZshCompletion(const CLI::App& app);
 // option, EXIT STATUS from the exit-code table (exit_codes.h).
 std::string ManPage(const CLI::App& app, std::string_view version);
 
+// The hidden subcommands `completion bash|zsh` and `man` of both command lines (what the build
+// installs: share/bash-completion, share/zsh/site-functions, man1). Make it after every other
+// subcommand of `app`; it lives as long as `app` (CLI11 writes the shell's name into it).
+class DocCommands {
+ public:
+  DocCommands(CLI::App& app, std::string_view version);
+  DocCommands(const DocCommands&) = delete;
+  DocCommands& operator=(const DocCommands&) = delete;
+
+  // After parsing: prints the text asked for on stdout and returns true; false when neither
+  // subcommand was given.
+  bool Run() const;
+
+ private:
+  CLI::App& app_;
+  std::string version_;
+  std::string shell_;
+  CLI::App* completion_ = nullptr;
+  CLI::App* man_ = nullptr;
+};
+
 }  // namespace probebake::contract
