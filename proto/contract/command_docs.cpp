@@ -31,6 +31,26 @@ std::vector<const CLI::Option*> Positionals(const CLI::App& app) {
   return app.get_options([](const CLI::Option* o) { return o->get_positional(); });
 }
 
+// The values a CLI::IsMember check accepts, from the type name CLI11 gives the option
+// ("TEXT:{bash,zsh}"); empty for an option without one.
+std::vector<std::string> Choices(const CLI::Option& o) {
+  const std::string type = o.get_type_name();
+  const std::size_t open = type.find(":{"), close = type.rfind('}');
+  std::vector<std::string> out;
+  if (open == std::string::npos || close == std::string::npos || close < open) return out;
+  std::string item;
+  for (const char c : type.substr(open + 2, close - open - 2)) {
+    if (c == ',') {
+      out.push_back(item);
+      item.clear();
+    } else {
+      item += c;
+    }
+  }
+  out.push_back(item);
+  return out;
+}
+
 // Flags expect no items (CLI11: expected(0)); options one or more.
 bool TakesValue(const CLI::Option& o) { return o.get_items_expected_max() > 0; }
 
@@ -92,7 +112,7 @@ std::string BashCompletion(const CLI::App& app) {
   s += "  for w in \"${COMP_WORDS[@]:1:COMP_CWORD-1}\"; do\n";
   s += "    case \"$w\" in " + Join(commands, "|") + ") cmd=\"$w\"; break;; esac\n";
   s += "  done\n";
-  s += "  local opts=\"\" values=\"\"\n";
+  s += "  local opts=\"\" values=\"\" choices=\"\"\n";
   s += "  case \"$cmd\" in\n";
   s += "    \"\") opts=" + SingleQuoted(Join(top, " ")) + "\n";
   s += "       if [[ \"$cur\" != -* ]]; then\n";
@@ -100,23 +120,38 @@ std::string BashCompletion(const CLI::App& app) {
        " -- \"$cur\")); return 0\n";
   s += "       fi;;\n";
   for (const CLI::App* sub : Visible(app)) {
-    std::vector<std::string> opts, values;
+    std::vector<std::string> opts, values, positional_choices;
+    std::string choice_cases;  // an option's value completes one of its choices
     for (const CLI::Option* o : Named(*sub)) {
+      const std::vector<std::string> choices = Choices(*o);
       for (const std::string& f : Flags(*o)) {
         opts.push_back(f);
         if (TakesValue(*o)) values.push_back(f);
       }
+      if (!choices.empty()) {
+        choice_cases += Join(Flags(*o), "|") + ") COMPREPLY=($(compgen -W " +
+                        SingleQuoted(Join(choices, " ")) + " -- \"$cur\")); return 0;; ";
+      }
+    }
+    for (const CLI::Option* o : Positionals(*sub)) {
+      for (const std::string& c : Choices(*o)) positional_choices.push_back(c);
     }
     s += "    " + sub->get_name() + ") opts=" + SingleQuoted(Join(opts, " ")) +
-         "; values=" + SingleQuoted(Join(values, " ")) + ";;\n";
+         "; values=" + SingleQuoted(Join(values, " ")) +
+         "; choices=" + SingleQuoted(Join(positional_choices, " "));
+    if (!choice_cases.empty()) s += "\n       case \"$prev\" in " + choice_cases + "esac";
+    s += ";;\n";
   }
   s += "  esac\n";
-  // An option that takes a value completes a file name; so does a positional.
+  // An option that takes a value completes one of its choices (above) or a file name; so does a
+  // positional.
   s += "  if [[ -n \"$prev\" && \" $values \" == *\" $prev \"* ]]; then\n";
   s += "    COMPREPLY=($(compgen -f -- \"$cur\")); return 0\n";
   s += "  fi\n";
   s += "  if [[ \"$cur\" == -* ]]; then\n";
   s += "    COMPREPLY=($(compgen -W \"$opts\" -- \"$cur\"))\n";
+  s += "  elif [[ -n \"$choices\" ]]; then\n";
+  s += "    COMPREPLY=($(compgen -W \"$choices\" -- \"$cur\"))\n";
   s += "  else\n";
   s += "    COMPREPLY=($(compgen -f -- \"$cur\"))\n";
   s += "  fi\n";
@@ -182,9 +217,17 @@ std::string ManPage(const CLI::App& app, std::string_view version) {
   s += ".SH SYNOPSIS\n";
   for (const CLI::App* sub : Visible(app)) {
     s += ".B " + Roff(name) + " " + Roff(sub->get_name()) + "\n";
+    // Required options as "--spec VALUE", optional positionals in brackets.
     std::string args;
-    for (const CLI::Option* o : Positionals(*sub))
-      args += "\\fI" + Roff(o->get_name(true)) + "\\fR ";
+    for (const CLI::Option* o : Named(*sub)) {
+      if (!o->get_required()) continue;
+      args +=
+          "\\fB" + Roff(Flags(*o).back()) + "\\fR" + (TakesValue(*o) ? " \\fIVALUE\\fR" : "") + " ";
+    }
+    for (const CLI::Option* o : Positionals(*sub)) {
+      const std::string arg = "\\fI" + Roff(o->get_name(true)) + "\\fR";
+      args += (o->get_required() ? arg : "[" + arg + "]") + " ";
+    }
     s += args + "[options]\n.br\n";
   }
   s += ".SH DESCRIPTION\n" + Roff(app.get_description()) + "\n";

@@ -122,7 +122,9 @@ Subcommand AddCacheCommand(CLI::App& app) {
   CacheCommandOptions& o = *options;
   CLI::App* cmd = app.add_subcommand(
       "cache", "The local result cache: stats, ls, verify (re-hash everything), gc");
-  cmd->add_option("action", o.action, "stats, ls, verify or gc")->required();
+  cmd->add_option("action", o.action, "stats, ls, verify or gc")
+      ->required()
+      ->check(CLI::IsMember({"stats", "ls", "verify", "gc"}));
   cmd->add_option("--cache", o.cache_dir,
                   "Cache folder (default $XDG_CACHE_HOME/probebake, else ~/.cache/probebake)");
   cmd->add_flag("--json", o.json, "JSON output");

@@ -123,6 +123,18 @@ def main(build):
         got = bash_complete(bash, name, [name, "bake", "--quiet", "--ou"])
         check("--out" in got, "bash completes an option after the flag --quiet: %s" % got)
 
+        # The values of a choice (CLI11's IsMember), for an option and for a positional.
+        if name == "probebake":
+            presets = run([binary, "presets"]).stdout.split()
+            for words in ([name, "bake", "--preset", ""], [name, "presets", ""]):
+                got = bash_complete(bash, name, words)
+                check("default" in got and "ue4" in got and "default" in presets,
+                      "bash completes the preset names after %s: %s" % (" ".join(words), got))
+        else:
+            got = bash_complete(bash, name, [name, "cache", ""])
+            check({"stats", "ls", "verify", "gc"} <= set(got) and "/usr" not in got,
+                  "bash completes the actions of probebaked cache: %s" % got)
+
         # zsh
         zsh = os.path.join(share, "zsh/site-functions", "_" + name)
         check(os.path.isfile(zsh), zsh + " exists")
@@ -157,6 +169,12 @@ def main(build):
                 check(o in src, "%s.1 names %s %s" % (name, s, o))
         for o in options(top):
             check(o in src, "%s.1 names %s" % (name, o))
+        # SYNOPSIS: an optional positional in brackets, a required option given.
+        synopsis = src.split(".SH SYNOPSIS", 1)[-1].split(".SH DESCRIPTION", 1)[0]
+        check(re.search(r"^\.B %s bake\n.*\[\\fIprobe\\fR\]" % name, synopsis, re.M) is not None,
+              "%s.1 SYNOPSIS shows bake's probe as optional" % name)
+        check(re.search(r"^\.B %s validate\n\\fB--spec\\fR" % name, synopsis, re.M) is not None,
+              "%s.1 SYNOPSIS shows validate's required --spec" % name)
         codes = re.findall(r"^  (\d+)  ", top, re.M)
         check(len(codes) == 10, "%s --help lists 10 exit codes: %s" % (name, codes))
         exit_section = src.split(".SH EXIT STATUS", 1)[-1]
