@@ -13,8 +13,8 @@ class App;
 namespace probebake::contract {
 
 // A bash completion script for `app.get_name()`: subcommands, then each subcommand's options, the
-// accepted values of a choice (CLI::IsMember), else file names, for positionals and option values (`source` it, or install it in
-// share/bash-completion/completions/).
+// accepted values of a choice (CLI::IsMember), else file names, for positionals and option values
+// (`source` it, or install it in share/bash-completion/completions/).
 std::string BashCompletion(const CLI::App& app);
 
 // A zsh completion function (`#compdef NAME`, installed as share/zsh/site-functions/_NAME).
