@@ -1,5 +1,6 @@
 #include "contract/exit_codes.h"
 
+#include <nlohmann/json.hpp>
 #include <string>
 
 namespace probebake::contract {
@@ -12,15 +13,15 @@ constexpr ExitCodeRow kTable[] = {
      "INTERNAL, UNKNOWN, DATA_LOSS and every status not listed below"},
     {kExitUsage, "usage", "the command line itself is wrong", ""},
     {kExitBadInput, "bad_input",
-     "the spec or the probe is invalid or cannot be read (the message names the field or file), "
-     "or an unknown job",
+     "the spec or the probe is invalid or cannot be read (the message names the field or file: "
+     "a missing probe, an incomplete folder of faces), or an unknown job",
      "INVALID_ARGUMENT, FAILED_PRECONDITION, NOT_FOUND, OUT_OF_RANGE"},
     {kExitUnavailable, "unavailable", "no server could be reached, or it is shutting down (retry)",
      "UNAVAILABLE"},
     {kExitCancelled, "cancelled", "cancelled, interrupted, or past its deadline",
      "CANCELLED, DEADLINE_EXCEEDED"},
-    {kExitExhausted, "exhausted", "over a limit, or the server's queue is full (retry later)",
-     "RESOURCE_EXHAUSTED"},
+    {kExitExhausted, "exhausted",
+     "over a configured limit, or the server's queue is full (retry later)", "RESOURCE_EXHAUSTED"},
     {kExitIo, "io", "the outputs could not be written", ""},
     {kExitPartialBatch, "partial_batch",
      "a batch (bake --batch) in which some probes failed and some succeeded", ""},
@@ -85,6 +86,21 @@ std::string_view StatusCodeName(grpc::StatusCode code) {
     default:
       return "UNKNOWN";
   }
+}
+
+std::string ExitEventLine(int exit_code, std::string_view status, std::string_view message) {
+  std::string text(message);
+  if (text.empty()) {
+    for (const ExitCodeRow& r : ExitCodeTable())
+      if (static_cast<int>(r.code) == exit_code) text = std::string(r.meaning);
+  }
+  const std::string name(ExitCodeName(exit_code));
+  const nlohmann::ordered_json e = {{"exit",
+                                     {{"code", exit_code},
+                                      {"name", name},
+                                      {"status", status.empty() ? name : std::string(status)},
+                                      {"message", text}}}};
+  return e.dump(-1, ' ', false, nlohmann::ordered_json::error_handler_t::replace);
 }
 
 }  // namespace probebake::contract
