@@ -51,6 +51,7 @@ COPY proto proto
 COPY kernels kernels
 COPY server server
 COPY client client
+COPY examples/presets examples/presets
 # The build writes no time or host into the binaries (the version is the project's, the kernels'
 # digests are of their text); the fixed source path /src keeps __FILE__ the same on every machine.
 RUN set -eu; \

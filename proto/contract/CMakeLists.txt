@@ -5,6 +5,10 @@
 # The spec presets (`--preset NAME`) are examples/presets/*.json, embedded at build time so that
 # neither command line needs a data file at run time.
 file(GLOB PRESET_FILES CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/examples/presets/*.json)
+if(NOT PRESET_FILES)
+  message(FATAL_ERROR "no spec presets in ${PROJECT_SOURCE_DIR}/examples/presets: the command lines "
+                      "embed them (an image build must copy that folder too)")
+endif()
 list(SORT PRESET_FILES)
 add_custom_command(
   OUTPUT ${CMAKE_CURRENT_BINARY_DIR}/embedded_presets.cpp
