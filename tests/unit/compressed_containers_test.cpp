@@ -681,11 +681,9 @@ TEST(CompressedContainers, FormatsAndSupercompressionAreInTheCacheKey) {
             key(R"({"containers": ["dds"], "ktx2_supercompression": "zstd"})"));
 }
 
-// The admission estimate charges the block formats their encode rate (docs/containers.md,
-// "Cost"): a face-1024 mirror level in BC6H is 6 x 1024^2 texels at 1e5 texels/s, 62.9 s more
-// than the same level in rgba16f; in both containers the same (one encode serves both files), and
-// twice that with BC6H in DDS and ASTC (at 2.5e5 texels/s) in KTX2.
-TEST(CompressedContainers, EncodeTimeIsChargedInTheEstimate) {
+// The admission estimate's "outputs.containers" seconds for `job` on a 4096 x 2048 lat-long probe
+// baked at face 1024.
+double ContainerSeconds(const engine::Job& job) {
   engine::ProbeShape shape;
   shape.width = 4096;
   shape.height = 2048;
@@ -693,7 +691,18 @@ TEST(CompressedContainers, EncodeTimeIsChargedInTheEstimate) {
   shape.layout = engine::Layout::kLatLong;
   shape.native_face = 1024;
   shape.face_size = 1024;
-  const auto seconds = [&](engine::Ktx2Format ktx2, engine::Ktx2Format dds, bool both) {
+  for (const engine::CostItem& item : engine::EstimateJobCost(job, shape, false).items)
+    if (item.field == "outputs.containers") return item.seconds;
+  ADD_FAILURE() << "no outputs.containers item";
+  return 0.0;
+}
+
+// The admission estimate charges the block formats their encode rate (docs/containers.md,
+// "Cost"): a face-1024 mirror level in BC6H is 6 x 1024^2 texels at 1e5 texels/s, 62.9 s more
+// than the same level in rgba16f; in both containers the same (one encode serves both files), and
+// twice that with BC6H in DDS and ASTC (at 2.5e5 texels/s) in KTX2.
+TEST(CompressedContainers, EncodeTimeIsChargedInTheEstimate) {
+  const auto seconds = [](engine::Ktx2Format ktx2, engine::Ktx2Format dds, bool both) {
     engine::Job job;
     job.specular = engine::SpecularJob{};
     engine::SpecularLevelJob level;
@@ -706,10 +715,7 @@ TEST(CompressedContainers, EncodeTimeIsChargedInTheEstimate) {
     outputs.ktx2_format = ktx2;
     outputs.dds_format = dds;
     job.outputs = outputs;
-    for (const engine::CostItem& item : engine::EstimateJobCost(job, shape, false).items)
-      if (item.field == "outputs.containers") return item.seconds;
-    ADD_FAILURE() << "no outputs.containers item";
-    return 0.0;
+    return ContainerSeconds(job);
   };
   using F = engine::Ktx2Format;
   const double texels = 6.0 * 1024 * 1024;
@@ -728,14 +734,7 @@ TEST(CompressedContainers, EncodeTimeIsChargedInTheEstimate) {
 // 1024, 1, 1, 1 make a chain of 6 (1024^2 + 512^2 + 256^2 + 128^2) = 8355840 texels, which BC6H
 // encodes at 1e5 texels/s; with "per_level" the files hold the levels, 6 (1024^2 + 3) texels.
 TEST(CompressedContainers, EncodeTimeIsChargedOnTheResampledChain) {
-  engine::ProbeShape shape;
-  shape.width = 4096;
-  shape.height = 2048;
-  shape.channels = 3;
-  shape.layout = engine::Layout::kLatLong;
-  shape.native_face = 1024;
-  shape.face_size = 1024;
-  const auto seconds = [&](engine::Ktx2Format fmt, engine::MipChain chain) {
+  const auto seconds = [](engine::Ktx2Format fmt, engine::MipChain chain) {
     engine::Job job;
     job.specular = engine::SpecularJob{};
     for (const int size : {1024, 1, 1, 1}) {
@@ -749,10 +748,7 @@ TEST(CompressedContainers, EncodeTimeIsChargedOnTheResampledChain) {
     outputs.ktx2_format = fmt;
     outputs.mip_chain = chain;
     job.outputs = outputs;
-    for (const engine::CostItem& item : engine::EstimateJobCost(job, shape, false).items)
-      if (item.field == "outputs.containers") return item.seconds;
-    ADD_FAILURE() << "no outputs.containers item";
-    return 0.0;
+    return ContainerSeconds(job);
   };
   using F = engine::Ktx2Format;
   const double chain = 6.0 * (1024 * 1024 + 512 * 512 + 256 * 256 + 128 * 128);

@@ -124,7 +124,9 @@ void ExpectTableMatches(const std::string& path, const std::string& heading, boo
     }
     EXPECT_EQ(it->second.statuses, StatusNames(std::string(row.statuses)))
         << path << ": exit code " << row.code;
-    if (names) EXPECT_EQ(it->second.name, row.name) << path << ": exit code " << row.code;
+    if (names) {
+      EXPECT_EQ(it->second.name, row.name) << path << ": exit code " << row.code;
+    }
     EXPECT_EQ(it->second.meaning, row.meaning) << path << ": exit code " << row.code;
   }
 }
