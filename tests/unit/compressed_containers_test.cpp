@@ -681,9 +681,8 @@ TEST(CompressedContainers, FormatsAndSupercompressionAreInTheCacheKey) {
             key(R"({"containers": ["dds"], "ktx2_supercompression": "zstd"})"));
 }
 
-// The admission estimate's "outputs.containers" seconds for `job` on a 4096 x 2048 lat-long probe
-// baked at face 1024.
-double ContainerSeconds(const engine::Job& job) {
+// A 4096 x 2048 lat-long probe baked at face 1024, for the admission estimate.
+engine::ProbeShape LatLongShape1024() {
   engine::ProbeShape shape;
   shape.width = 4096;
   shape.height = 2048;
@@ -691,6 +690,12 @@ double ContainerSeconds(const engine::Job& job) {
   shape.layout = engine::Layout::kLatLong;
   shape.native_face = 1024;
   shape.face_size = 1024;
+  return shape;
+}
+
+// The admission estimate's "outputs.containers" seconds for `job` on that probe.
+double ContainerSeconds(const engine::Job& job) {
+  const engine::ProbeShape shape = LatLongShape1024();
   for (const engine::CostItem& item : engine::EstimateJobCost(job, shape, false).items)
     if (item.field == "outputs.containers") return item.seconds;
   ADD_FAILURE() << "no outputs.containers item";
@@ -766,13 +771,7 @@ TEST(CompressedContainers, EncodeTimeIsChargedOnTheResampledChain) {
 // and one decoded float mip (12), plus 16 for the KTX2 files kept for DDS when both share one
 // encode. A face-1024 mirror level, the only output: 6 x 1024^2 texels.
 TEST(CompressedContainers, WritersMemoryIsCharged) {
-  engine::ProbeShape shape;
-  shape.width = 4096;
-  shape.height = 2048;
-  shape.channels = 3;
-  shape.layout = engine::Layout::kLatLong;
-  shape.native_face = 1024;
-  shape.face_size = 1024;
+  const engine::ProbeShape shape = LatLongShape1024();
   const auto bytes = [&](std::vector<engine::Container> containers, engine::Ktx2Format dds) {
     engine::Job job;
     job.specular = engine::SpecularJob{};
